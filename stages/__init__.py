@@ -1,0 +1,1 @@
+"""The pipeline stages of htm and the science they use (domains, networks, planning)."""
