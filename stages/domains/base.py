@@ -25,6 +25,8 @@ class Domain(Protocol):
     """Default distance under which a state counts as having reached the goal."""
     max_steps: int
     replan_every: int
+    metres_per_pixel: float
+    """Size of one pixel of a full-size observation."""
 
     def sample_context(self, rng: np.random.Generator) -> np.ndarray: ...
 
@@ -35,6 +37,10 @@ class Domain(Protocol):
     def sample_task(
         self, rng: np.random.Generator, blocked: bool
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+    def validate_state(self, context: np.ndarray, state: np.ndarray) -> str | None:
+        """Why `state` is impossible in `context`, or None when it is valid."""
+        ...
 
     def reset(self, context: np.ndarray, state: np.ndarray) -> None: ...
 

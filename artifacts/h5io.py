@@ -1,0 +1,60 @@
+"""Reading and writing arrays, images and network weights inside an artifact."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import h5py
+import numpy as np
+import torch
+
+from artifacts.errors import HtmError
+
+
+def write_images(group: h5py.Group, name: str, images: np.ndarray) -> None:
+    """uint8 (..., H, W, 3) RGB, chunked a few frames at a time and compressed."""
+    if images.dtype != np.uint8 or images.shape[-1] != 3:
+        raise ValueError(f"images must be uint8 (..., H, W, 3), got {images.dtype} {images.shape}")
+    lead = images.shape[:-3]
+    chunk_lead = tuple(1 for _ in lead[:-1]) + ((min(lead[-1], 32),) if lead else ())
+    chunks = chunk_lead + images.shape[-3:] if images.size else None
+    group.create_dataset(name, data=images, chunks=chunks, compression="lzf" if images.size else None)
+
+
+def write_array(group: h5py.Group, name: str, array: np.ndarray) -> None:
+    data = np.asarray(array)
+    if data.dtype.kind == "f":
+        data = data.astype(np.float32)
+    group.create_dataset(name, data=data)
+
+
+def write_json_attr(node: h5py.Group | h5py.Dataset, name: str, value: Any) -> None:
+    node.attrs[name] = json.dumps(value, sort_keys=True)
+
+
+def read_json_attr(node: h5py.Group | h5py.Dataset, name: str, default: Any = None) -> Any:
+    if name not in node.attrs:
+        return default
+    return json.loads(node.attrs[name])
+
+
+def write_module(group: h5py.Group, module: torch.nn.Module, hparams: dict[str, Any]) -> None:
+    """The weights as datasets plus every hyperparameter needed to rebuild the network."""
+    write_json_attr(group, "hparams", hparams)
+    for name, tensor in module.state_dict().items():
+        group.create_dataset(name, data=tensor.detach().cpu().numpy())
+
+
+def read_module(group: h5py.Group) -> tuple[dict[str, Any], dict[str, torch.Tensor]]:
+    hparams = read_json_attr(group, "hparams")
+    if hparams is None:
+        raise HtmError(f"{group.file.filename} holds no network in {group.name}; it is damaged, recompute it")
+    state: dict[str, torch.Tensor] = {}
+
+    def collect(name: str, node: h5py.HLObject) -> None:
+        if isinstance(node, h5py.Dataset):
+            state[name.replace("/", ".")] = torch.from_numpy(np.asarray(node[()]))
+
+    group.visititems(collect)
+    return hparams, state

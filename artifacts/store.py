@@ -1,0 +1,227 @@
+"""The artifact store: one immutable HDF5 file per artifact, written atomically, found by path, id or kind."""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import shutil
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import h5py
+
+from artifacts.errors import HtmError
+from artifacts.keys import artifact_id
+
+HTM_FORMAT = "1.0"
+"""MAJOR.MINOR of the file layout; a reader refuses files of a newer major."""
+
+KINDS = (
+    "dataset",
+    "cvae",
+    "connectivity",
+    "inverse",
+    "nodes",
+    "graph",
+    "plan",
+    "execution",
+    "evaluation",
+)
+WORK_DIR = ".work"
+
+
+def htm_version() -> str:
+    from htmcli import __version__
+
+    return __version__
+
+
+@dataclass(frozen=True)
+class ArtifactInfo:
+    """The root attributes of an artifact, read without loading its data."""
+
+    path: Path
+    kind: str
+    id: str
+    key: str
+    stage: str
+    params: dict[str, Any]
+    inputs: dict[str, dict[str, str]]
+    created: str
+    seconds: float
+    htm_format: str
+    domain: str = ""
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def size_bytes(self) -> int:
+        return self.path.stat().st_size
+
+
+def default_store_root() -> Path:
+    return Path(os.environ.get("HTM_STORE", "htm-store"))
+
+
+def check_format(found: str, path: Path) -> None:
+    try:
+        major = int(str(found).split(".")[0])
+    except ValueError as exc:
+        raise HtmError(f"{path} has an unreadable htm_format {found!r}; it was not written by htm") from exc
+    ours = int(HTM_FORMAT.split(".")[0])
+    if major > ours:
+        raise HtmError(
+            f"{path} was written in format {found}, newer than this htm reads ({HTM_FORMAT}); "
+            "upgrade htm or recompute it with --force"
+        )
+
+
+def read_info(path: Path) -> ArtifactInfo:
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = dict(f.attrs)
+    except (OSError, KeyError) as exc:
+        raise HtmError(f"{path} is not a readable htm artifact ({exc}); pass another file or id") from exc
+    if "htm_format" not in attrs or "kind" not in attrs:
+        raise HtmError(f"{path} is an HDF5 file but not an htm artifact (no htm_format attribute)")
+    check_format(str(attrs["htm_format"]), path)
+    return ArtifactInfo(
+        path=path.resolve(),
+        kind=str(attrs["kind"]),
+        id=str(attrs["id"]),
+        key=str(attrs["key"]),
+        stage=str(attrs["stage"]),
+        params=json.loads(attrs["params"]),
+        inputs=json.loads(attrs["inputs"]),
+        created=str(attrs["created"]),
+        seconds=float(attrs["seconds"]),
+        htm_format=str(attrs["htm_format"]),
+        domain=str(attrs.get("domain", "")),
+        summary=json.loads(attrs.get("summary", "{}")),
+    )
+
+
+class Store:
+    """A directory of artifacts: ``<root>/<kind>/<id>.h5`` plus ``<root>/.work/<key>/`` for partial work."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+
+    def path_for(self, kind: str, key: str) -> Path:
+        return self.root / kind / f"{artifact_id(kind, key)}.h5"
+
+    def find(self, kind: str, key: str) -> ArtifactInfo | None:
+        path = self.path_for(kind, key)
+        return read_info(path) if path.exists() else None
+
+    def work_dir(self, key: str) -> Path:
+        path = self.root / WORK_DIR / key
+        path.mkdir(parents=True, exist_ok=True)
+        return path
+
+    def clear_work(self, key: str) -> None:
+        shutil.rmtree(self.root / WORK_DIR / key, ignore_errors=True)
+
+    @contextmanager
+    def lock(self, key: str, label: str) -> Iterator[None]:
+        """Hold the per-key lock; a second process computing the same artifact waits for the first."""
+        lock_dir = self.root / WORK_DIR
+        lock_dir.mkdir(parents=True, exist_ok=True)
+        with open(lock_dir / f"{key}.lock", "w") as handle:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                print(f"waiting: another htm process is computing {label}", file=sys.stderr)
+                fcntl.flock(handle, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(handle, fcntl.LOCK_UN)
+
+    @contextmanager
+    def writer(self, kind: str, key: str, attrs: dict[str, Any]) -> Iterator[h5py.File]:
+        """Open ``<id>.h5.partial``; on a clean exit stamp the root attributes and rename it into place."""
+        final = self.path_for(kind, key)
+        final.parent.mkdir(parents=True, exist_ok=True)
+        partial = final.with_name(final.name + ".partial")
+        partial.unlink(missing_ok=True)
+        started = time.perf_counter()
+        try:
+            with h5py.File(partial, "w") as f:
+                yield f
+                stamp = {
+                    "htm_format": HTM_FORMAT,
+                    "kind": kind,
+                    "key": key,
+                    "id": artifact_id(kind, key),
+                    "created": datetime.now(UTC).isoformat(timespec="seconds"),
+                    "htm_version": htm_version(),
+                    **attrs,
+                }
+                stamp.setdefault("seconds", time.perf_counter() - started)
+                for name, value in stamp.items():
+                    f.attrs[name] = value
+            os.replace(partial, final)
+        finally:
+            partial.unlink(missing_ok=True)
+
+    def list(self, kind: str | None = None, domain: str | None = None) -> list[ArtifactInfo]:
+        """Complete artifacts, newest first."""
+        kinds = [kind] if kind else [p.name for p in self.root.iterdir() if p.is_dir()] if self.root.exists() else []
+        found: list[ArtifactInfo] = []
+        for name in kinds:
+            for path in (self.root / name).glob("*.h5"):
+                try:
+                    info = read_info(path)
+                except HtmError:
+                    continue
+                if domain is None or info.domain in ("", domain):
+                    found.append(info)
+        return sorted(found, key=lambda info: (info.created, info.path.stat().st_mtime), reverse=True)
+
+    def resolve(self, ref: str | None, kind: str, domain: str | None = None) -> ArtifactInfo:
+        """An artifact named by a path to an ``.h5``, by its id, or (``None``) the newest of its kind."""
+        if ref is None:
+            candidates = self.list(kind, domain)
+            if not candidates:
+                where = f" for domain {domain!r}" if domain else ""
+                raise HtmError(f"no {kind} artifact{where} in {self.root}; create one first or pass --store")
+            return candidates[0]
+        info = self._lookup(ref)
+        if info.kind != kind:
+            raise HtmError(f"{ref} is a {info.kind} artifact, but a {kind} artifact is needed here")
+        return info
+
+    def _lookup(self, ref: str) -> ArtifactInfo:
+        path = Path(ref)
+        if path.suffix == ".h5" or path.exists():
+            if not path.exists():
+                raise HtmError(f"artifact file {ref} does not exist; check the path or run `htm ls`")
+            return read_info(path)
+        kind = ref.rsplit("-", 1)[0]
+        candidate = self.root / kind / f"{ref}.h5"
+        if kind not in KINDS or not candidate.exists():
+            raise HtmError(f"no artifact with id {ref!r} in {self.root}; run `htm ls` to see what is there")
+        return read_info(candidate)
+
+    def lineage(self, info: ArtifactInfo) -> list[tuple[int, str, ArtifactInfo | None]]:
+        """Depth-first chain of inputs: (depth, role, info or None when the input is gone)."""
+        chain: list[tuple[int, str, ArtifactInfo | None]] = []
+
+        def visit(node: ArtifactInfo, depth: int) -> None:
+            for role, ref in sorted(node.inputs.items()):
+                if "key" not in ref or "kind" not in ref:
+                    continue
+                parent = self.find(ref["kind"], ref["key"])
+                chain.append((depth, role, parent))
+                if parent is not None:
+                    visit(parent, depth + 1)
+
+        visit(info, 1)
+        return chain

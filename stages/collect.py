@@ -1,0 +1,111 @@
+"""`htm collect`: random-action trajectories over many contexts of a domain."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from artifacts.h5io import write_array, write_images, write_json_attr
+from artifacts.store import Store
+from stages import progress
+from stages.config import CollectConfig, as_params
+from stages.domains import make_domain
+from stages.domains.base import Domain
+from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+from stages.seeds import context_rng
+
+VERSION = 1
+
+
+@dataclass
+class ContextData:
+    context: np.ndarray
+    context_image: np.ndarray
+    observations: np.ndarray
+    """uint8 (trajectories, length + 1, H, W, 3)"""
+    states: np.ndarray
+    actions: np.ndarray
+
+
+def collect_context(domain: Domain, config: CollectConfig, rng: np.random.Generator) -> ContextData:
+    context = domain.sample_context(rng)
+    n, length, size = config.n_trajectories, config.trajectory_length, domain.image_size
+    observations = np.empty((n, length + 1, size, size, 3), np.uint8)
+    states = np.empty((n, length + 1, domain.state_dim), np.float32)
+    actions = np.empty((n, length, domain.action_dim), np.float32)
+    for j in range(n):
+        state = domain.sample_state(context, rng)
+        domain.reset(context, state)
+        states[j, 0], observations[j, 0] = state, domain.render()
+        for t in range(length):
+            actions[j, t] = domain.sample_action(rng)
+            states[j, t + 1] = domain.step(actions[j, t])
+            observations[j, t + 1] = domain.render()
+    domain.reset(context, states[0, 0])
+    return ContextData(context, domain.render_context(), observations, states, actions)
+
+
+def _context_file(work_dir: Path, index: int) -> Path:
+    return work_dir / f"context-{index:05d}.npz"
+
+
+def _save_context(path: Path, data: ContextData) -> None:
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez(tmp, **vars(data))
+    os.replace(tmp, path)
+
+
+def _load_context(path: Path) -> ContextData:
+    with np.load(path) as f:
+        return ContextData(**{name: f[name] for name in f.files})
+
+
+def collect(store: Store, domain_name: str, config: CollectConfig, seed: int, force: bool = False) -> StageOutcome:
+    params = {"domain": domain_name, "seed": seed, **as_params(config)}
+    spec = StageSpec("collect", "dataset", VERSION, params, domain=domain_name)
+
+    def compute(work: Work) -> Writer:
+        domain = make_domain(domain_name)
+        done = [i for i in range(config.n_contexts) if _context_file(work.work_dir, i).exists()]
+        if done:
+            work.resumed = True
+            progress.log(f"collect: resuming after {len(done)} of {config.n_contexts} finished contexts")
+        with progress.bar("collect", config.n_contexts - len(done)) as advance:
+            for i in range(config.n_contexts):
+                if not _context_file(work.work_dir, i).exists():
+                    _save_context(_context_file(work.work_dir, i), collect_context(domain, config, context_rng(seed, i)))
+                    advance()
+        parts = [_load_context(_context_file(work.work_dir, i)) for i in range(config.n_contexts)]
+        metadata = domain_metadata(domain)
+        domain.close()
+        n_frames = sum(p.observations.shape[0] * p.observations.shape[1] for p in parts)
+        work.summary = {"domain": domain_name, "contexts": config.n_contexts, "frames": int(n_frames)}
+        return lambda f: _write_dataset(f, parts, metadata)
+
+    return run_stage(store, spec, compute, force=force)
+
+
+def domain_metadata(domain: Domain) -> dict[str, object]:
+    return {
+        "name": domain.name,
+        "action_dim": domain.action_dim,
+        "action_bound": domain.action_bound,
+        "context_dim": domain.context_dim,
+        "state_dim": domain.state_dim,
+        "image_size": domain.image_size,
+        "success_threshold": domain.success_threshold,
+    }
+
+
+def _write_dataset(f: h5py.File, parts: list[ContextData], metadata: dict[str, object]) -> None:
+    write_json_attr(f, "domain_metadata", metadata)
+    write_images(f, "observations", np.stack([p.observations for p in parts]))
+    write_array(f, "actions", np.stack([p.actions for p in parts]))
+    write_array(f, "states", np.stack([p.states for p in parts]))
+    contexts = f.create_group("contexts")
+    write_images(contexts, "images", np.stack([p.context_image for p in parts]))
+    write_array(contexts, "params", np.stack([p.context for p in parts]))

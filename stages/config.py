@@ -1,0 +1,208 @@
+"""Typed configuration of every stage, with the presets `tiny`, `quick` and `paper`.
+
+Each field's docstring is the help text of its command-line option (see `field_help`).
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import inspect
+import textwrap
+from dataclasses import dataclass
+from functools import cache
+from typing import Any, TypeVar
+
+from artifacts.errors import HtmError
+
+PRESETS = ("tiny", "quick", "paper")
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    n_contexts: int = 150
+    """Environments (contexts) to collect, each with its own obstacle layout."""
+    n_trajectories: int = 50
+    """Random-action trajectories per context."""
+    trajectory_length: int = 20
+    """Actions per trajectory (each trajectory holds one more image than actions)."""
+
+
+@dataclass(frozen=True)
+class CvaeConfig:
+    image_size: int = 64
+    """Side in pixels of the images the networks see (the data is resized to it)."""
+    latent_dim: int = 8
+    """Size of the latent code z of p(o | c)."""
+    channels: tuple[int, ...] = (32, 64, 128, 256)
+    """Convolution widths, one stride-2 layer each."""
+    epochs: int = 20
+    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
+    batches_per_epoch: int = 500
+    """Updates per epoch."""
+    batch_size: int = 32
+    """Images per update."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    sigma: float = 0.1
+    """Standard deviation of the Gaussian image likelihood."""
+    kl_warmup: float = 0.3
+    """Fraction of training over which the KL weight ramps from 0 to 1."""
+
+
+@dataclass(frozen=True)
+class CpcConfig:
+    image_size: int = 64
+    """Side in pixels of the images the networks see (the data is resized to it)."""
+    z_dim: int = 32
+    """Size of the embedding z in the bilinear score log f(o, o') = z'^T W z."""
+    channels: tuple[int, ...] = (32, 64, 128, 256)
+    """Convolution widths, one stride-2 layer each."""
+    epochs: int = 20
+    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
+    batches_per_epoch: int = 300
+    """Updates per epoch."""
+    batch_size: int = 64
+    """Anchor frames per update."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    max_k: int = 1
+    """Positives are the frame k steps ahead in the same trajectory, k drawn from 1..max_k."""
+    negatives: int = 64
+    """Negatives per anchor drawn from other frames of the anchor's context."""
+    hallucinated_negatives: int = 16
+    """Negatives per anchor drawn from CVAE samples for the anchor's context (0 turns them off)."""
+    samples_per_context: int = 64
+    """CVAE samples drawn once per training context to serve as negatives."""
+    init_from_cvae: bool = True
+    """Start the encoder from the trained CVAE's posterior encoder instead of random weights."""
+
+
+@dataclass(frozen=True)
+class InverseConfig:
+    image_size: int = 64
+    """Side in pixels of the images the networks see (the data is resized to it)."""
+    channels: tuple[int, ...] = (32, 64, 128, 256)
+    """Convolution widths, one stride-2 layer each."""
+    epochs: int = 10
+    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
+    batches_per_epoch: int = 300
+    """Updates per epoch."""
+    batch_size: int = 64
+    """Transitions per update."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    max_k: int = 3
+    """Targets lie 1..max_k steps ahead; the label is the summed displacement, clipped to the action range."""
+
+
+@dataclass(frozen=True)
+class HallucinateConfig:
+    n_samples: int = 300
+    """Images hallucinated from the CVAE for the new context (the nodes of the graph)."""
+
+
+@dataclass(frozen=True)
+class GraphConfig:
+    weight: str = "density"
+    """Edge weight: `density` (normalised density ratio sum_s f(s, j) / f(i, j)) or `energy` (1 / f)."""
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    prune: bool = True
+    """Drop edges whose normalised score is below the tightest threshold that still joins start and goal."""
+    prune_slack: float = 0.5
+    """The pruning threshold is this fraction of the tightest connecting threshold (1 = tightest)."""
+
+
+@dataclass(frozen=True)
+class ExecuteConfig:
+    max_steps: int = 0
+    """Steps before giving up (0: the task's value, else the domain's default)."""
+    replan_every: int = 0
+    """Replan every r steps (0: the task's value, else the domain's default)."""
+    threshold: float = 0.0
+    """Success distance to the goal (0: the task's value, else the domain's default)."""
+    stall_steps: int = 10
+    """Replan at once when the observation has not changed for this many steps."""
+
+
+@dataclass(frozen=True)
+class EvaluateConfig:
+    n_tasks: int = 20
+    """Held-out test tasks to run (every other one has the straight line blocked by the wall)."""
+
+
+_PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
+    "tiny": {
+        CollectConfig: {"n_contexts": 6, "n_trajectories": 6, "trajectory_length": 10},
+        CvaeConfig: {"image_size": 32, "channels": (8, 16, 32), "epochs": 2, "batches_per_epoch": 20},
+        CpcConfig: {
+            "image_size": 32,
+            "channels": (8, 16, 32),
+            "z_dim": 8,
+            "epochs": 2,
+            "batches_per_epoch": 20,
+            "batch_size": 16,
+            "negatives": 16,
+            "hallucinated_negatives": 4,
+            "samples_per_context": 8,
+        },
+        InverseConfig: {"image_size": 32, "channels": (8, 16, 32), "epochs": 2, "batches_per_epoch": 20},
+        HallucinateConfig: {"n_samples": 40},
+        EvaluateConfig: {"n_tasks": 2},
+        ExecuteConfig: {"max_steps": 40, "replan_every": 20},
+    },
+    "quick": {
+        CollectConfig: {"n_contexts": 60, "n_trajectories": 20, "trajectory_length": 20},
+        CvaeConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 8, "batches_per_epoch": 250},
+        CpcConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 8, "batches_per_epoch": 150},
+        InverseConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 6, "batches_per_epoch": 200},
+        HallucinateConfig: {"n_samples": 300},
+    },
+    "paper": {},
+}
+
+C = TypeVar("C")
+
+
+def preset_config(cls: type[C], preset: str, **overrides: Any) -> C:
+    """The preset's configuration of one stage, with every non-None override applied."""
+    if preset not in PRESETS:
+        raise HtmError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+    values = dict(_PRESET_VALUES[preset].get(cls, {}))
+    values.update({name: value for name, value in overrides.items() if value is not None})
+    return cls(**values)
+
+
+def as_params(config: Any) -> dict[str, Any]:
+    return {name: list(v) if isinstance(v, tuple) else v for name, v in dataclasses.asdict(config).items()}
+
+
+def from_params(cls: type[C], params: dict[str, Any]) -> C:
+    names = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in params.items() if k in names}
+    return cls(**values)
+
+
+@cache
+def _docstrings(cls: type) -> dict[str, str]:
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body  # type: ignore[attr-defined]
+    docs: dict[str, str] = {}
+    for node, following in zip(body, body[1:], strict=False):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and isinstance(following, ast.Expr)
+            and isinstance(following.value, ast.Constant)
+            and isinstance(following.value.value, str)
+        ):
+            docs[node.target.id] = following.value.value.strip()
+    return docs
+
+
+def field_help(cls: type, name: str) -> str:
+    """The docstring under a config field: the single source of its CLI help."""
+    return _docstrings(cls)[name]

@@ -1,0 +1,81 @@
+"""Image files in and out: loading user images, resizing, PNG strips and videos of plans."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from artifacts.errors import HtmError
+from stages import progress
+
+
+def load_image(path: Path, size: int, role: str) -> np.ndarray:
+    """An RGB uint8 (size, size, 3) image from a file, converted and resized with a warning if needed."""
+    if not path.exists():
+        raise HtmError(f"{role} image {path} does not exist; check the path")
+    raw = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if raw is None:
+        raise HtmError(f"{role} image {path} is not a readable image; pass a PNG or JPEG file")
+    rgb = _to_rgb(raw, path, role)
+    if rgb.shape[:2] != (size, size):
+        progress.warn(f"{role} image {path} is {rgb.shape[1]}x{rgb.shape[0]}; resized to {size}x{size}")
+        rgb = resize(rgb, size)
+    return rgb
+
+
+def _to_rgb(raw: np.ndarray, path: Path, role: str) -> np.ndarray:
+    if raw.dtype != np.uint8:
+        progress.warn(f"{role} image {path} has {raw.dtype} pixels; scaled to 8 bits")
+        raw = cv2.convertScaleAbs(raw, alpha=255.0 / max(float(raw.max()), 1.0))
+    if raw.ndim == 2:
+        progress.warn(f"{role} image {path} is grayscale; converted to RGB")
+        return cv2.cvtColor(raw, cv2.COLOR_GRAY2RGB)
+    if raw.shape[2] == 4:
+        progress.warn(f"{role} image {path} has an alpha channel; dropped it")
+        return cv2.cvtColor(raw, cv2.COLOR_BGRA2RGB)
+    return cv2.cvtColor(raw, cv2.COLOR_BGR2RGB)
+
+
+def save_png(path: Path, image: np.ndarray) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
+        raise HtmError(f"could not write {path}; check that its folder is writable")
+
+
+def resize(images: np.ndarray, size: int) -> np.ndarray:
+    """Resize uint8 (..., H, W, 3) images to (size, size) with area averaging (or nearest when enlarging)."""
+    if images.shape[-3:-1] == (size, size):
+        return images
+    flat = images.reshape(-1, *images.shape[-3:])
+    shrink = size < images.shape[-2]
+    method = cv2.INTER_AREA if shrink else cv2.INTER_NEAREST
+    out = np.stack([cv2.resize(img, (size, size), interpolation=method) for img in flat])
+    return out.reshape(*images.shape[:-3], size, size, 3)
+
+
+def strip(images: np.ndarray, scale: int = 2, gap: int = 2) -> np.ndarray:
+    """Images side by side on a white background, each enlarged `scale` times (nearest neighbour)."""
+    big = np.repeat(np.repeat(images, scale, axis=-3), scale, axis=-2)
+    n, h, w, _ = big.shape
+    canvas = np.full((h, n * w + (n - 1) * gap, 3), 255, np.uint8)
+    for i, img in enumerate(big):
+        canvas[:, i * (w + gap) : i * (w + gap) + w] = img
+    return canvas
+
+
+def display_size(images: np.ndarray, size: int = 128) -> np.ndarray:
+    return resize(images, size) if images.shape[-2] < size else images
+
+
+def save_video(path: Path, frames: np.ndarray, fps: int = 20) -> None:
+    """An MP4 (mp4v) of uint8 RGB frames."""
+    frames = display_size(frames)
+    h, w = frames.shape[1:3]
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+    if not writer.isOpened():
+        raise HtmError(f"could not open a video writer for {path}")
+    for frame in frames:
+        writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+    writer.release()

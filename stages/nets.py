@@ -1,0 +1,179 @@
+"""The three networks of HTM: the conditional VAE, the CPC connectivity model and the inverse model."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+
+def conv_trunk(in_channels: int, channels: tuple[int, ...]) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for width in channels:
+        layers += [nn.Conv2d(in_channels, width, 4, stride=2, padding=1), nn.LeakyReLU(0.2)]
+        in_channels = width
+    return nn.Sequential(*layers, nn.Flatten())
+
+
+def trunk_features(image_size: int, channels: tuple[int, ...]) -> int:
+    side = image_size // 2 ** len(channels)
+    if side < 1 or image_size % 2 ** len(channels):
+        raise ValueError(f"image size {image_size} does not halve {len(channels)} times")
+    return channels[-1] * side * side
+
+
+class ConvEncoder(nn.Module):
+    """Images (B, C, H, W) in [0, 1] -> vectors (B, out_dim)."""
+
+    def __init__(self, in_channels: int, image_size: int, channels: tuple[int, ...], out_dim: int) -> None:
+        super().__init__()
+        self.trunk = conv_trunk(in_channels, channels)
+        self.head = nn.Linear(trunk_features(image_size, channels), out_dim)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(self.trunk(x))
+
+
+class ContextDecoder(nn.Module):
+    """(z, context features, context image) -> image mean in [0, 1]; the context image joins at full size."""
+
+    def __init__(self, latent_dim: int, context_dim: int, image_size: int, channels: tuple[int, ...]) -> None:
+        super().__init__()
+        widths = tuple(reversed(channels))
+        self.side = image_size // 2 ** len(channels)
+        self.widths = widths
+        self.fc = nn.Linear(latent_dim + context_dim, widths[0] * self.side * self.side)
+        ups: list[nn.Module] = []
+        for w_in, w_out in zip(widths, (*widths[1:], widths[-1]), strict=True):
+            ups += [nn.ConvTranspose2d(w_in, w_out, 4, stride=2, padding=1), nn.LeakyReLU(0.2)]
+        self.up = nn.Sequential(*ups)
+        self.out = nn.Sequential(
+            nn.Conv2d(widths[-1] + 3, widths[-1], 3, padding=1),
+            nn.LeakyReLU(0.2),
+            nn.Conv2d(widths[-1], 3, 3, padding=1),
+        )
+
+    def forward(self, z: torch.Tensor, h_context: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        x = self.fc(torch.cat([z, h_context], dim=1)).view(-1, self.widths[0], self.side, self.side)
+        x = self.up(x)
+        return torch.sigmoid(self.out(torch.cat([x, context], dim=1)))
+
+
+class CVAE(nn.Module):
+    """p(o | c) = sum_z p(o | z, c) p(z | c), with a learned prior on the context and q(z | o, c)."""
+
+    def __init__(self, image_size: int, latent_dim: int, channels: tuple[int, ...]) -> None:
+        super().__init__()
+        self.hparams: dict[str, Any] = {
+            "image_size": image_size,
+            "latent_dim": latent_dim,
+            "channels": list(channels),
+        }
+        context_dim = 64
+        self.context_encoder = ConvEncoder(3, image_size, channels, context_dim)
+        self.posterior = ConvEncoder(6, image_size, channels, 2 * latent_dim)
+        self.prior = nn.Sequential(nn.LeakyReLU(0.2), nn.Linear(context_dim, 2 * latent_dim))
+        self.decoder = ContextDecoder(latent_dim, context_dim, image_size, channels)
+        self.latent_dim = latent_dim
+
+    def losses(self, obs: torch.Tensor, context: torch.Tensor, sigma: float) -> tuple[torch.Tensor, torch.Tensor]:
+        """Per-image Gaussian negative log-likelihood (up to a constant) and KL(q || prior)."""
+        h = self.context_encoder(context)
+        q_mu, q_logvar = self.posterior(torch.cat([obs, context], dim=1)).chunk(2, dim=1)
+        p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
+        z = q_mu + torch.randn_like(q_mu) * (0.5 * q_logvar).exp()
+        recon = self.decoder(z, h, context)
+        nll = ((recon - obs) ** 2).flatten(1).sum(1) / (2 * sigma**2)
+        kl = 0.5 * (
+            p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu) ** 2) / p_logvar.exp() - 1
+        ).sum(1)
+        return nll, kl
+
+    @torch.no_grad()
+    def sample(self, context: torch.Tensor, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
+        """n images from p(o | c) for one context image (1, 3, H, W)."""
+        h = self.context_encoder(context)
+        p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
+        noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
+        z = p_mu + noise * (0.5 * p_logvar).exp()
+        return self.decoder(z, h.expand(n, -1), context.expand(n, -1, -1, -1))
+
+    @torch.no_grad()
+    def sample_batch(self, contexts: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+        """One image from p(o | c) per context image (B, 3, H, W)."""
+        h = self.context_encoder(contexts)
+        p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
+        noise = torch.randn(p_mu.shape, generator=generator, device=contexts.device)
+        return self.decoder(p_mu + noise * (0.5 * p_logvar).exp(), h, contexts)
+
+
+class Connectivity(nn.Module):
+    """The CPC energy model: z = g(o, c) and log f(o -> o') = z'^T W z."""
+
+    def __init__(self, image_size: int, z_dim: int, channels: tuple[int, ...]) -> None:
+        super().__init__()
+        self.hparams: dict[str, Any] = {"image_size": image_size, "z_dim": z_dim, "channels": list(channels)}
+        self.encoder = ConvEncoder(6, image_size, channels, z_dim)
+        self.W = nn.Parameter(torch.eye(z_dim) + 0.01 * torch.randn(z_dim, z_dim))
+
+    def embed(self, obs: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        return self.encoder(torch.cat([obs, context], dim=1))
+
+    def log_scores(self, z_from: torch.Tensor, z_to: torch.Tensor) -> torch.Tensor:
+        """Matrix of log f(i -> j) = z_j^T W z_i for all pairs, (len(z_from), len(z_to))."""
+        return (z_from @ self.W.T) @ z_to.T
+
+    def init_encoder_from(self, cvae: CVAE) -> None:
+        """Copy the CVAE posterior's convolutions (the same (o, c) input and widths) into the encoder."""
+        self.encoder.trunk.load_state_dict(cvae.posterior.trunk.state_dict())
+
+
+class InverseModel(nn.Module):
+    """a = pi(o, o_target, c), bounded to the domain's action range."""
+
+    def __init__(self, image_size: int, channels: tuple[int, ...], action_dim: int, action_bound: float) -> None:
+        super().__init__()
+        self.hparams: dict[str, Any] = {
+            "image_size": image_size,
+            "channels": list(channels),
+            "action_dim": action_dim,
+            "action_bound": action_bound,
+        }
+        self.trunk = conv_trunk(9, channels)
+        self.head = nn.Sequential(
+            nn.Linear(trunk_features(image_size, channels), 256), nn.LeakyReLU(0.2), nn.Linear(256, action_dim)
+        )
+        self.action_bound = action_bound
+
+    def forward(self, obs: torch.Tensor, target: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        x = self.trunk(torch.cat([obs, target, context], dim=1))
+        return self.action_bound * torch.tanh(self.head(x))
+
+
+def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
+    """Rebuild a network from the hyperparameters stored beside its weights."""
+    channels = tuple(hparams["channels"])
+    if kind == "cvae":
+        return CVAE(hparams["image_size"], hparams["latent_dim"], channels)
+    if kind == "connectivity":
+        return Connectivity(hparams["image_size"], hparams["z_dim"], channels)
+    if kind == "inverse":
+        return InverseModel(hparams["image_size"], channels, hparams["action_dim"], hparams["action_bound"])
+    raise ValueError(f"no network of kind {kind!r}")
+
+
+def to_tensor(images: np.ndarray | torch.Tensor, device: torch.device | str = "cpu") -> torch.Tensor:
+    """uint8 (..., H, W, 3) -> float (..., 3, H, W) in [0, 1]."""
+    t = torch.as_tensor(images, device=device)
+    return t.movedim(-1, -3).float().div_(255.0)
+
+
+def to_uint8(images: torch.Tensor) -> np.ndarray:
+    """float (..., 3, H, W) in [0, 1] -> uint8 (..., H, W, 3)."""
+    return (images.clamp(0, 1) * 255).round().to(torch.uint8).movedim(-3, -1).cpu().numpy()
+
+
+
+__all__ = ["CVAE", "Connectivity", "InverseModel", "build", "to_tensor", "to_uint8"]

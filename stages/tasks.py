@@ -1,0 +1,142 @@
+"""Planning tasks: a context, a start and a goal, read from and written to the task-file format."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from artifacts.errors import HtmError
+from stages.domains import make_domain
+from stages.domains.base import Domain
+from stages.images import save_png
+from stages.seeds import context_rng, test_task_rng, train_task_rng
+
+SPLITS = ("test", "train")
+
+
+@dataclass(frozen=True)
+class Task:
+    domain: str
+    context: np.ndarray
+    start: np.ndarray
+    goal: np.ndarray
+    max_steps: int | None = None
+    replan_every: int | None = None
+    threshold: float | None = None
+
+    def to_json(self, domain: Domain) -> dict[str, Any]:
+        data: dict[str, Any] = {
+            "domain": self.domain,
+            "context": domain.context_to_json(self.context),
+            "start": domain.state_to_json(self.start),
+            "goal": domain.state_to_json(self.goal),
+        }
+        for name in ("max_steps", "replan_every", "threshold"):
+            if getattr(self, name) is not None:
+                data[name] = getattr(self, name)
+        return data
+
+
+def held_out_task(domain: Domain, split: str, index: int, seed: int = 0) -> Task:
+    """Task `index` of a split; in `test`, even indices have the straight line blocked by the obstacle."""
+    if split == "test":
+        context, start, goal = domain.sample_task(test_task_rng(index), blocked=index % 2 == 0)
+    elif split == "train":
+        context = domain.sample_context(context_rng(seed, index))
+        start, goal = _valid_pair(domain, context, train_task_rng(seed, index))
+    else:
+        raise HtmError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
+    return Task(domain.name, context, start, goal)
+
+
+def _valid_pair(domain: Domain, context: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    return domain.sample_state(context, rng), domain.sample_state(context, rng)
+
+
+def task_from_json(data: Any, where: str) -> Task:
+    if not isinstance(data, dict):
+        raise HtmError(f"{where}: a task must be a JSON object with domain, context, start and goal")
+    missing = [k for k in ("domain", "context", "start", "goal") if k not in data]
+    if missing:
+        raise HtmError(f"{where}: the task lacks {', '.join(missing)}; see `htm task --help` for the format")
+    try:
+        domain = make_domain(str(data["domain"]))
+    except ValueError as exc:
+        raise HtmError(f"{where}: {exc}") from exc
+    try:
+        context = domain.context_from_json(data["context"])
+        start, goal = domain.state_from_json(data["start"]), domain.state_from_json(data["goal"])
+    except (ValueError, TypeError, KeyError) as exc:
+        raise HtmError(f"{where}: {exc}") from exc
+    for role, state in (("start", start), ("goal", goal)):
+        problem = domain.validate_state(context, state)
+        if problem:
+            raise HtmError(f"{where}: the {role} state is invalid: {problem}")
+    domain.close()
+    return Task(
+        domain=str(data["domain"]),
+        context=context,
+        start=start,
+        goal=goal,
+        max_steps=_optional(data, "max_steps", int, where),
+        replan_every=_optional(data, "replan_every", int, where),
+        threshold=_optional(data, "threshold", float, where),
+    )
+
+
+def _optional(data: dict[str, Any], name: str, cast: type, where: str) -> Any:
+    if name not in data:
+        return None
+    try:
+        value = cast(data[name])
+    except (TypeError, ValueError) as exc:
+        raise HtmError(f"{where}: {name} must be a number, got {data[name]!r}") from exc
+    if value <= 0:
+        raise HtmError(f"{where}: {name} must be positive, got {value}")
+    return value
+
+
+def read_tasks(path: Path) -> list[Task]:
+    """One JSON task, or many tasks one JSON object per line."""
+    if not path.exists():
+        raise HtmError(f"task file {path} does not exist; write one with `htm task --out DIR`")
+    text = path.read_text()
+    try:
+        return [task_from_json(json.loads(text), str(path))]
+    except json.JSONDecodeError:
+        pass
+    tasks = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            data = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise HtmError(f"{path}:{number}: not valid JSON ({exc.msg}); one task object per line") from exc
+        tasks.append(task_from_json(data, f"{path}:{number}"))
+    if not tasks:
+        raise HtmError(f"task file {path} holds no task")
+    return tasks
+
+
+def render_task(domain: Domain, task: Task) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Context, start and goal images of a task."""
+    domain.reset(task.context, task.goal)
+    goal = domain.render()
+    context = domain.render_context()
+    domain.reset(task.context, task.start)
+    return context, domain.render(), goal
+
+
+def write_task_dir(out: Path, task: Task, domain: Domain) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    context, start, goal = render_task(domain, task)
+    for name, image in (("context", context), ("start", start), ("goal", goal)):
+        save_png(out / f"{name}.png", image)
+    task_file = out / "task.json"
+    task_file.write_text(json.dumps(task.to_json(domain), indent=2) + "\n")
+    return task_file

@@ -1,0 +1,97 @@
+"""A resumable training loop: a checkpoint with optimizer and RNG state after every epoch."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from stages import progress
+
+CHECKPOINT = "checkpoint.pt"
+
+
+@dataclass
+class TrainResult:
+    resumed_from_epoch: int = 0
+    """0 when training started afresh."""
+    epoch_losses: list[float] = field(default_factory=list)
+
+
+def choose_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name == "cuda" and not torch.cuda.is_available():
+        from artifacts.errors import HtmError
+
+        raise HtmError("--device cuda was asked for but no CUDA device is visible; use --device cpu or auto")
+    return torch.device(name)
+
+
+def _save(path: Path, state: dict) -> None:
+    tmp = path.with_suffix(".tmp")
+    torch.save(state, tmp)
+    os.replace(tmp, path)
+
+
+def train(
+    model: torch.nn.Module,
+    step: Callable[[np.random.Generator, float], float],
+    *,
+    epochs: int,
+    batches_per_epoch: int,
+    lr: float,
+    seed: int,
+    work_dir: Path,
+    label: str,
+) -> TrainResult:
+    """Run `step(rng, progress_fraction) -> loss` after zeroing grads, then an Adam update, epoch by epoch.
+
+    Everything needed to continue (weights, optimizer, numpy and torch RNG states, losses) is saved in
+    `work_dir` after each epoch; a later call with the same `work_dir` continues from there.
+    """
+    optimizer = torch.optim.Adam(model.parameters(), lr=lr)
+    rng = np.random.default_rng(seed)
+    torch.manual_seed(seed)
+    result = TrainResult()
+    checkpoint = work_dir / CHECKPOINT
+    start_epoch = 0
+    if checkpoint.exists():
+        state = torch.load(checkpoint, weights_only=False)
+        model.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        rng.bit_generator.state = state["numpy_rng"]
+        torch.set_rng_state(state["torch_rng"])
+        start_epoch = state["epoch"]
+        result.epoch_losses = list(state["losses"])
+        result.resumed_from_epoch = start_epoch
+        progress.log(f"{label}: resumed from epoch {start_epoch} of {epochs}")
+    total = epochs * batches_per_epoch
+    model.train()
+    with progress.bar(f"{label}", total - start_epoch * batches_per_epoch) as advance:
+        for epoch in range(start_epoch, epochs):
+            running = 0.0
+            for batch in range(batches_per_epoch):
+                optimizer.zero_grad(set_to_none=True)
+                loss = step(rng, (epoch * batches_per_epoch + batch) / total)
+                optimizer.step()
+                running += loss
+                advance(epoch=f"{epoch + 1}/{epochs}", loss=f"{loss:.3g}")
+            result.epoch_losses.append(running / batches_per_epoch)
+            _save(
+                checkpoint,
+                {
+                    "epoch": epoch + 1,
+                    "model": model.state_dict(),
+                    "optimizer": optimizer.state_dict(),
+                    "numpy_rng": rng.bit_generator.state,
+                    "torch_rng": torch.get_rng_state(),
+                    "losses": result.epoch_losses,
+                },
+            )
+    model.eval()
+    return result
