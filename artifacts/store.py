@@ -173,7 +173,13 @@ class Store:
 
     def list(self, kind: str | None = None, domain: str | None = None) -> list[ArtifactInfo]:
         """Complete artifacts, newest first."""
-        kinds = [kind] if kind else [p.name for p in self.root.iterdir() if p.is_dir()] if self.root.exists() else []
+        kinds = (
+            [kind]
+            if kind
+            else [p.name for p in self.root.iterdir() if p.is_dir()]
+            if self.root.exists()
+            else []
+        )
         found: list[ArtifactInfo] = []
         for name in kinds:
             for path in (self.root / name).glob("*.h5"):

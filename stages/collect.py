@@ -64,7 +64,9 @@ def _load_context(path: Path) -> ContextData:
         return ContextData(**{name: f[name] for name in f.files})
 
 
-def collect(store: Store, domain_name: str, config: CollectConfig, seed: int, force: bool = False) -> StageOutcome:
+def collect(
+    store: Store, domain_name: str, config: CollectConfig, seed: int, force: bool = False
+) -> StageOutcome:
     params = {"domain": domain_name, "seed": seed, **as_params(config)}
     spec = StageSpec("collect", "dataset", VERSION, params, domain=domain_name)
 
@@ -77,7 +79,9 @@ def collect(store: Store, domain_name: str, config: CollectConfig, seed: int, fo
         with progress.bar("collect", config.n_contexts - len(done)) as advance:
             for i in range(config.n_contexts):
                 if not _context_file(work.work_dir, i).exists():
-                    _save_context(_context_file(work.work_dir, i), collect_context(domain, config, context_rng(seed, i)))
+                    _save_context(
+                        _context_file(work.work_dir, i), collect_context(domain, config, context_rng(seed, i))
+                    )
                     advance()
         parts = [_load_context(_context_file(work.work_dir, i)) for i in range(config.n_contexts)]
         metadata = domain_metadata(domain)

@@ -62,16 +62,18 @@ class CpcConfig:
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
     batches_per_epoch: int = 300
     """Updates per epoch."""
-    batch_size: int = 64
-    """Anchor frames per update."""
+    contexts_per_batch: int = 8
+    """Contexts per update; the anchors of one context serve as each other's negatives."""
+    anchors_per_context: int = 16
+    """Anchor frames per context and update."""
     lr: float = 1e-3
     """Adam learning rate."""
-    max_k: int = 1
+    max_k: int = 2
     """Positives are the frame k steps ahead in the same trajectory, k drawn from 1..max_k."""
-    negatives: int = 64
-    """Negatives per anchor drawn from other frames of the anchor's context."""
+    negatives: int = 16
+    """Extra negatives per context drawn from other frames of that context."""
     hallucinated_negatives: int = 16
-    """Negatives per anchor drawn from CVAE samples for the anchor's context (0 turns them off)."""
+    """Extra negatives per context drawn from CVAE samples for that context (0 turns them off)."""
     samples_per_context: int = 64
     """CVAE samples drawn once per training context to serve as negatives."""
     init_from_cvae: bool = True
@@ -144,8 +146,9 @@ _PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
             "z_dim": 8,
             "epochs": 2,
             "batches_per_epoch": 20,
-            "batch_size": 16,
-            "negatives": 16,
+            "contexts_per_batch": 4,
+            "anchors_per_context": 8,
+            "negatives": 8,
             "hallucinated_negatives": 4,
             "samples_per_context": 8,
         },

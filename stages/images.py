@@ -79,3 +79,12 @@ def save_video(path: Path, frames: np.ndarray, fps: int = 20) -> None:
     for frame in frames:
         writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
     writer.release()
+
+
+def contact_sheet(images: np.ndarray, columns: int = 20, limit: int = 100) -> np.ndarray:
+    """Up to `limit` images in a grid, `columns` per row, empty cells white."""
+    shown = display_size(images[:limit], 64)
+    rows = -(-len(shown) // columns)
+    grid = np.full((rows * columns, *shown.shape[1:]), 255, np.uint8)
+    grid[: len(shown)] = shown
+    return np.concatenate([strip(grid[r * columns : (r + 1) * columns], scale=1) for r in range(rows)])

@@ -78,7 +78,9 @@ class CVAE(nn.Module):
         self.decoder = ContextDecoder(latent_dim, context_dim, image_size, channels)
         self.latent_dim = latent_dim
 
-    def losses(self, obs: torch.Tensor, context: torch.Tensor, sigma: float) -> tuple[torch.Tensor, torch.Tensor]:
+    def losses(
+        self, obs: torch.Tensor, context: torch.Tensor, sigma: float
+    ) -> tuple[torch.Tensor, torch.Tensor]:
         """Per-image Gaussian negative log-likelihood (up to a constant) and KL(q || prior)."""
         h = self.context_encoder(context)
         q_mu, q_logvar = self.posterior(torch.cat([obs, context], dim=1)).chunk(2, dim=1)
@@ -86,9 +88,7 @@ class CVAE(nn.Module):
         z = q_mu + torch.randn_like(q_mu) * (0.5 * q_logvar).exp()
         recon = self.decoder(z, h, context)
         nll = ((recon - obs) ** 2).flatten(1).sum(1) / (2 * sigma**2)
-        kl = 0.5 * (
-            p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu) ** 2) / p_logvar.exp() - 1
-        ).sum(1)
+        kl = 0.5 * (p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu) ** 2) / p_logvar.exp() - 1).sum(1)
         return nll, kl
 
     @torch.no_grad()
@@ -133,7 +133,9 @@ class Connectivity(nn.Module):
 class InverseModel(nn.Module):
     """a = pi(o, o_target, c), bounded to the domain's action range."""
 
-    def __init__(self, image_size: int, channels: tuple[int, ...], action_dim: int, action_bound: float) -> None:
+    def __init__(
+        self, image_size: int, channels: tuple[int, ...], action_dim: int, action_bound: float
+    ) -> None:
         super().__init__()
         self.hparams: dict[str, Any] = {
             "image_size": image_size,
@@ -143,7 +145,9 @@ class InverseModel(nn.Module):
         }
         self.trunk = conv_trunk(9, channels)
         self.head = nn.Sequential(
-            nn.Linear(trunk_features(image_size, channels), 256), nn.LeakyReLU(0.2), nn.Linear(256, action_dim)
+            nn.Linear(trunk_features(image_size, channels), 256),
+            nn.LeakyReLU(0.2),
+            nn.Linear(256, action_dim),
         )
         self.action_bound = action_bound
 
@@ -173,7 +177,6 @@ def to_tensor(images: np.ndarray | torch.Tensor, device: torch.device | str = "c
 def to_uint8(images: torch.Tensor) -> np.ndarray:
     """float (..., 3, H, W) in [0, 1] -> uint8 (..., H, W, 3)."""
     return (images.clamp(0, 1) * 255).round().to(torch.uint8).movedim(-3, -1).cpu().numpy()
-
 
 
 __all__ = ["CVAE", "Connectivity", "InverseModel", "build", "to_tensor", "to_uint8"]

@@ -101,5 +101,6 @@ def run_stage(
 
 def _inputs_attr(spec: StageSpec) -> dict[str, dict[str, str]]:
     return {
-        role: {"kind": info.kind, "key": info.key, "path": str(info.path)} for role, info in spec.inputs.items()
+        role: {"kind": info.kind, "key": info.key, "path": str(info.path)}
+        for role, info in spec.inputs.items()
     }

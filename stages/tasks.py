@@ -53,7 +53,9 @@ def held_out_task(domain: Domain, split: str, index: int, seed: int = 0) -> Task
     return Task(domain.name, context, start, goal)
 
 
-def _valid_pair(domain: Domain, context: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def _valid_pair(
+    domain: Domain, context: np.ndarray, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
     return domain.sample_state(context, rng), domain.sample_state(context, rng)
 
 

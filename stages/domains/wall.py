@@ -130,7 +130,7 @@ class WallDomain:
     def sample_task(
         self, rng: np.random.Generator, blocked: bool
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        accept = self._is_blocked_task if blocked else self._is_open_task
+        accept = self.is_blocked if blocked else self._is_open_task
         for _ in range(MAX_TRIES):
             context = self.sample_context(rng)
             start = self.sample_state(context, rng)
@@ -139,7 +139,8 @@ class WallDomain:
                 return context, start, goal
         raise RuntimeError(f"no {'blocked' if blocked else 'open'} task found in {MAX_TRIES} tries")
 
-    def _is_blocked_task(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> bool:
+    def is_blocked(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> bool:
+        """Start and goal on opposite sides of the wall, with the straight line between them through it."""
         opposite = (start[0] - context[0]) * (goal[0] - context[0]) < 0.0
         return (
             opposite

@@ -1,0 +1,3 @@
+from htmcli.app import main
+
+main()

@@ -1,0 +1,61 @@
+"""The `htm` application: commands registered from their modules, errors turned into one line."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import typer
+
+from artifacts.errors import HtmError
+from htmcli import data, evaluation, inspect, planning, train
+
+app = typer.Typer(
+    name="htm",
+    help="Zero-shot visual planning with Hallucinative Topological Memory. Every stage reads and writes "
+    "versioned HDF5 artifacts in a store, cached by the hash of its inputs and parameters.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+COMMANDS = {
+    "collect": data.collect_command,
+    "train-cvae": train.train_cvae_command,
+    "train-cpc": train.train_cpc_command,
+    "train-inverse": train.train_inverse_command,
+    "hallucinate": planning.hallucinate_command,
+    "build-graph": planning.build_graph_command,
+    "plan": planning.plan_command,
+    "execute": planning.execute_command,
+    "task": data.task_command,
+    "evaluate": evaluation.evaluate_command,
+    "run": evaluation.run_command,
+    "ls": inspect.ls_command,
+    "show": inspect.show_command,
+}
+for name, function in COMMANDS.items():
+    app.command(name)(function)
+
+
+def main() -> None:
+    """Console entry point: a failure prints one line and exits 1 (a traceback only with HTM_DEBUG=1)."""
+    debug = os.environ.get("HTM_DEBUG") == "1"
+    try:
+        app()
+    except HtmError as exc:
+        if debug:
+            raise
+        print(f"htm: error: {exc}", file=sys.stderr)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        print("htm: interrupted; partial work is kept and the next run resumes it", file=sys.stderr)
+        sys.exit(130)
+    except Exception as exc:  # noqa: BLE001
+        if debug:
+            raise
+        print(
+            f"htm: error: {type(exc).__name__}: {exc} (rerun with HTM_DEBUG=1 for the traceback)",
+            file=sys.stderr,
+        )
+        sys.exit(1)

@@ -1,0 +1,81 @@
+"""`htm collect` and `htm task`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from artifacts.errors import HtmError
+from htmcli.options import DomainOpt, ForceOpt, JsonOpt, PresetOpt, QuietOpt, SeedOpt, StoreOpt
+from htmcli.session import Session
+from stages.collect import collect
+from stages.config import CollectConfig, field_help, preset_config
+from stages.domains import make_domain
+from stages.tasks import SPLITS, held_out_task, write_task_dir
+
+
+def collect_command(
+    domain: DomainOpt = "wall",
+    contexts: Annotated[int | None, typer.Option(help=field_help(CollectConfig, "n_contexts"))] = None,
+    trajectories: Annotated[
+        int | None, typer.Option(help=field_help(CollectConfig, "n_trajectories"))
+    ] = None,
+    length: Annotated[int | None, typer.Option(help=field_help(CollectConfig, "trajectory_length"))] = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Collect random-action trajectories over many contexts. Writes a `dataset` artifact (images, actions,
+    simulator states, one context image and the domain parameters per context). Resumes after a kill."""
+    session = Session.open(store, json_out, quiet)
+    config = preset_config(
+        CollectConfig, preset, n_contexts=contexts, n_trajectories=trajectories, trajectory_length=length
+    )
+    session.emit(collect(session.store, _checked_domain(domain), config, seed, force))
+
+
+def _checked_domain(name: str) -> str:
+    try:
+        make_domain(name).close()
+    except ValueError as exc:
+        raise HtmError(str(exc)) from exc
+    return name
+
+
+def task_command(
+    out: Annotated[Path, typer.Option(help="Folder for task.json, context.png, start.png and goal.png.")],
+    domain: DomainOpt = "wall",
+    split: Annotated[
+        str, typer.Option(help=f"Which contexts: {', '.join(SPLITS)} (test never overlaps training).")
+    ] = "test",
+    index: Annotated[
+        int, typer.Option(help="Task number within the split; even test tasks are blocked.")
+    ] = 0,
+    seed: SeedOpt = 0,
+    json_out: JsonOpt = False,
+    quiet: QuietOpt = False,
+) -> None:
+    """Write a held-out planning task: task.json (the task-file format) and its context, start and goal
+    images. Reads nothing from the store."""
+    session = Session.open(None, json_out, quiet)
+    if index < 0:
+        raise HtmError(f"--index must be 0 or more, got {index}")
+    if split not in SPLITS:
+        raise HtmError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
+    env = make_domain(_checked_domain(domain))
+    task = held_out_task(env, split, index, seed)
+    task_file = write_task_dir(out, task, env)
+    blocked = env.is_blocked(task.context, task.start, task.goal)
+    env.close()
+    payload = {
+        "task": str(task_file.resolve()),
+        "out": str(out.resolve()),
+        "blocked": blocked,
+        **task.to_json(env),
+    }
+    session.emit_data(payload, str(task_file))

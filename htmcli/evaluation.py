@@ -1,0 +1,108 @@
+"""`htm evaluate` and `htm run`."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from artifacts.errors import HtmError
+from htmcli.options import (
+    ConnectivityRef,
+    CvaeRef,
+    DeviceOpt,
+    DomainOpt,
+    ForceOpt,
+    InverseRef,
+    JsonOpt,
+    PresetOpt,
+    QuietOpt,
+    SeedOpt,
+    StoreOpt,
+)
+from htmcli.planning import (
+    MaxSteps,
+    Prune,
+    ReplanEvery,
+    Samples,
+    Slack,
+    Threshold,
+    Weight,
+    planning_settings,
+    resolve_models,
+)
+from htmcli.session import Session, device
+from stages import progress
+from stages.config import EvaluateConfig, field_help, preset_config
+from stages.evaluate import evaluate, test_tasks
+from stages.pipeline import run_pipeline
+from stages.tasks import read_tasks
+
+TaskFile = Annotated[Path | None, typer.Option(help="Run these tasks instead of the held-out test tasks.")]
+Tasks = Annotated[int | None, typer.Option("--tasks", help=field_help(EvaluateConfig, "n_tasks"))]
+
+
+def evaluate_command(
+    domain: DomainOpt = "wall",
+    task_file: TaskFile = None,
+    tasks: Tasks = None,
+    cvae: CvaeRef = None,
+    connectivity: ConnectivityRef = None,
+    inverse: InverseRef = None,
+    samples: Samples = None,
+    weight: Weight = None,
+    prune: Prune = None,
+    slack: Slack = None,
+    max_steps: MaxSteps = None,
+    replan_every: ReplanEvery = None,
+    threshold: Threshold = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Run HTM on held-out tasks (or a task file) and report success rate, mean final distance, mean steps
+    and plan fidelity, feasibility and completeness. Reads the three models; writes an `evaluation`."""
+    session = Session.open(store, json_out, quiet)
+    config = preset_config(EvaluateConfig, preset, n_tasks=tasks)
+    task_list = read_tasks(task_file) if task_file else test_tasks(domain, config.n_tasks)
+    if not task_list:
+        raise HtmError("--tasks must be at least 1")
+    models = resolve_models(session, cvae, connectivity, inverse, task_list[0].domain)
+    settings = planning_settings(
+        preset, seed, samples, weight, prune, slack, max_steps, replan_every, threshold
+    )
+    session.emit(evaluate(session.store, task_list, models, settings, device(device_name), force))
+
+
+def run_command(
+    domain: DomainOpt = "wall",
+    tasks: Tasks = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Run every stage in order (collect, train-cvae, train-cpc, train-inverse, then evaluate on held-out
+    tasks), reusing cached artifacts. Prints the evaluation; `--json` adds every stage's result."""
+    session = Session.open(store, json_out, quiet)
+    started = time.perf_counter()
+    outcomes = run_pipeline(session.store, domain, preset, seed, device(device_name), force, tasks)
+    evaluation = outcomes["evaluate"]
+    payload = {
+        **evaluation.as_json(),
+        "total_seconds": round(time.perf_counter() - started, 3),
+        "cached": all(o.cached for o in outcomes.values()),
+        "stages": {name: o.as_json() for name, o in outcomes.items()},
+    }
+    progress.log(json.dumps(evaluation.info.summary))
+    session.emit_data(payload, str(evaluation.info.path))

@@ -1,0 +1,35 @@
+"""Options shared by the commands, declared once."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from stages.config import PRESETS
+
+StoreOpt = Annotated[
+    Path | None,
+    typer.Option("--store", help="Artifact store folder [default: $HTM_STORE, else ./htm-store]."),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object on stdout.")]
+ForceOpt = Annotated[bool, typer.Option("--force", help="Recompute even if a cached artifact exists.")]
+DeviceOpt = Annotated[str, typer.Option("--device", help="auto, cpu or cuda.")]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Random seed (part of every cache key).")]
+PresetOpt = Annotated[
+    str, typer.Option("--preset", help=f"Sizes and training lengths: {', '.join(PRESETS)}.")
+]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars or messages on stderr.")]
+DomainOpt = Annotated[str, typer.Option("--domain", help="Simulated domain.")]
+
+
+def ref_option(kind: str) -> object:
+    return typer.Option(help=f"The {kind} artifact: a path to its .h5, its id, or nothing for the newest.")
+
+
+DatasetRef = Annotated[str | None, ref_option("dataset")]
+CvaeRef = Annotated[str | None, ref_option("cvae")]
+ConnectivityRef = Annotated[str | None, ref_option("connectivity")]
+InverseRef = Annotated[str | None, ref_option("inverse")]
+NodesRef = Annotated[str | None, ref_option("nodes")]

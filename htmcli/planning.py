@@ -1,0 +1,239 @@
+"""`htm hallucinate`, `htm build-graph`, `htm plan` and `htm execute`."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from typing import Annotated
+
+import h5py
+import numpy as np
+import typer
+
+from artifacts.errors import HtmError
+from htmcli.options import (
+    ConnectivityRef,
+    CvaeRef,
+    DeviceOpt,
+    ForceOpt,
+    InverseRef,
+    JsonOpt,
+    NodesRef,
+    PresetOpt,
+    QuietOpt,
+    SeedOpt,
+    StoreOpt,
+)
+from htmcli.session import Session, device
+from stages.build_graph import build_graph
+from stages.config import (
+    ExecuteConfig,
+    GraphConfig,
+    HallucinateConfig,
+    PlanConfig,
+    field_help,
+    preset_config,
+)
+from stages.domains import make_domain
+from stages.execute import Models, PlanningSettings, execute, media_paths
+from stages.hallucinate import hallucinate
+from stages.images import contact_sheet, load_image, save_png
+from stages.plan import plan_stage, prepare_graph, strip_path
+from stages.planning import WEIGHTS
+from stages.tasks import read_tasks
+
+ImagePath = Annotated[Path, typer.Option(help="A PNG or JPEG image.")]
+Samples = Annotated[int | None, typer.Option("--samples", help=field_help(HallucinateConfig, "n_samples"))]
+Weight = Annotated[str | None, typer.Option(help=field_help(GraphConfig, "weight"))]
+Prune = Annotated[bool | None, typer.Option(help=field_help(PlanConfig, "prune"))]
+Slack = Annotated[float | None, typer.Option("--slack", help=field_help(PlanConfig, "prune_slack"))]
+MaxSteps = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "max_steps"))]
+ReplanEvery = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "replan_every"))]
+Threshold = Annotated[float | None, typer.Option(help=field_help(ExecuteConfig, "threshold"))]
+
+
+def check_weight(weight: str | None) -> None:
+    if weight is not None and weight not in WEIGHTS:
+        raise HtmError(f"unknown --weight {weight!r}; choose one of {', '.join(WEIGHTS)}")
+
+
+def planning_settings(
+    preset: str,
+    seed: int,
+    samples: int | None = None,
+    weight: str | None = None,
+    prune: bool | None = None,
+    slack: float | None = None,
+    max_steps: int | None = None,
+    replan_every: int | None = None,
+    threshold: float | None = None,
+) -> PlanningSettings:
+    check_weight(weight)
+    if slack is not None and not 0 < slack <= 1:
+        raise HtmError(f"--slack must lie in (0, 1], got {slack}")
+    return PlanningSettings(
+        hallucinate=preset_config(HallucinateConfig, preset, n_samples=samples),
+        graph=preset_config(GraphConfig, preset, weight=weight),
+        plan=preset_config(PlanConfig, preset, prune=prune, prune_slack=slack),
+        execute=preset_config(
+            ExecuteConfig, preset, max_steps=max_steps, replan_every=replan_every, threshold=threshold
+        ),
+        seed=seed,
+    )
+
+
+def domain_image(path: Path, role: str, domain: str) -> np.ndarray:
+    env = make_domain(domain)
+    size = env.image_size
+    env.close()
+    return load_image(path, size, role)
+
+
+def hallucinate_command(
+    context: ImagePath,
+    cvae: CvaeRef = None,
+    samples: Samples = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Sample N images of possible states in a new context from the CVAE. Reads a `cvae` and the context
+    image; writes a `nodes` artifact and a PNG contact sheet of the samples beside it."""
+    session = Session.open(store, json_out, quiet)
+    cvae_info = session.resolve(cvae, "cvae")
+    image = domain_image(context, "context", cvae_info.domain)
+    config = preset_config(HallucinateConfig, preset, n_samples=samples)
+    outcome = hallucinate(session.store, cvae_info, image, config, seed, device(device_name), force)
+    sheet = outcome.info.path.with_suffix(".png")
+    with h5py.File(outcome.info.path, "r") as f:
+        save_png(sheet, contact_sheet(f["images"][()]))
+    session.emit(outcome, sheet=str(sheet))
+
+
+def build_graph_command(
+    nodes: NodesRef = None,
+    connectivity: ConnectivityRef = None,
+    weight: Weight = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Embed every node once and score all N x N transitions as one matrix product. Reads `nodes` and a
+    `connectivity` model; writes a `graph` artifact (embeddings, log scores, edge weights)."""
+    session = Session.open(store, json_out, quiet)
+    check_weight(weight)
+    nodes_info = session.resolve(nodes, "nodes")
+    model = session.resolve(connectivity, "connectivity", nodes_info.domain)
+    config = preset_config(GraphConfig, preset, weight=weight)
+    session.emit(build_graph(session.store, nodes_info, model, config, device(device_name), force))
+
+
+def plan_command(
+    context: ImagePath,
+    start: ImagePath,
+    goal: ImagePath,
+    cvae: CvaeRef = None,
+    connectivity: ConnectivityRef = None,
+    samples: Samples = None,
+    weight: Weight = None,
+    prune: Prune = None,
+    slack: Slack = None,
+    out: Annotated[Path | None, typer.Option(help="Also copy the plan's PNG strip to this file.")] = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Plan from a start image to a goal image in the context shown by a context image: hallucinate, build
+    the graph (both cached per context), add start and goal, search. Reads a `cvae` and a `connectivity`
+    model; writes `nodes`, `graph` and `plan` artifacts and a PNG strip of the plan beside the plan."""
+    session = Session.open(store, json_out, quiet)
+    cvae_info = session.resolve(cvae, "cvae")
+    model = session.resolve(connectivity, "connectivity", cvae_info.domain)
+    images = {
+        role: domain_image(p, role, cvae_info.domain)
+        for role, p in (("context", context), ("start", start), ("goal", goal))
+    }
+    settings = planning_settings(preset, seed, samples, weight, prune, slack)
+    dev = device(device_name)
+    nodes, graph = prepare_graph(
+        session.store,
+        cvae_info,
+        model,
+        images["context"],
+        settings.hallucinate,
+        settings.graph,
+        seed,
+        dev,
+        force,
+    )
+    outcome = plan_stage(
+        session.store,
+        nodes.info,
+        graph.info,
+        model,
+        images["start"],
+        images["goal"],
+        settings.plan,
+        dev,
+        force,
+    )
+    png = strip_path(outcome.info)
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(png, out)
+    session.emit(outcome, strip=str(png), nodes=nodes.info.id, graph=graph.info.id)
+
+
+def execute_command(
+    task: Annotated[Path, typer.Option(help="Task file: one JSON task, or one JSON object per line.")],
+    cvae: CvaeRef = None,
+    connectivity: ConnectivityRef = None,
+    inverse: InverseRef = None,
+    samples: Samples = None,
+    weight: Weight = None,
+    prune: Prune = None,
+    slack: Slack = None,
+    max_steps: MaxSteps = None,
+    replan_every: ReplanEvery = None,
+    threshold: Threshold = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Plan and follow the plan in the simulator, closed loop: the inverse model drives towards the waypoint,
+    which advances as the energy model judges it reached; replans every r steps and when stuck. Reads the
+    three models; writes an `execution` artifact, an MP4 of each trajectory and a PNG of its first plan."""
+    session = Session.open(store, json_out, quiet)
+    tasks = read_tasks(task)
+    models = resolve_models(session, cvae, connectivity, inverse, tasks[0].domain)
+    settings = planning_settings(
+        preset, seed, samples, weight, prune, slack, max_steps, replan_every, threshold
+    )
+    outcome = execute(session.store, tasks, models, settings, device(device_name), force)
+    video, plan_png = media_paths(outcome.info, 0)
+    session.emit(outcome, video=video, plan_strip=plan_png)
+
+
+def resolve_models(
+    session: Session, cvae: str | None, connectivity: str | None, inverse: str | None, domain: str
+) -> Models:
+    return Models(
+        cvae=session.resolve(cvae, "cvae", domain),
+        connectivity=session.resolve(connectivity, "connectivity", domain),
+        inverse=session.resolve(inverse, "inverse", domain),
+    )

@@ -1,0 +1,58 @@
+"""What every command does around its stage: store, device, resolving inputs, printing results."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from artifacts.errors import HtmError
+from artifacts.store import ArtifactInfo, Store, default_store_root
+from stages import progress
+from stages.runner import StageOutcome
+from stages.training import choose_device
+
+DEVICES = ("auto", "cpu", "cuda")
+
+
+@dataclass
+class Session:
+    store: Store
+    json_mode: bool
+
+    @classmethod
+    def open(cls, store: Path | None, json_mode: bool, quiet: bool) -> Session:
+        progress.configure(quiet)
+        return cls(Store(store or default_store_root()), json_mode)
+
+    def resolve(self, ref: str | None, kind: str, domain: str | None = None) -> ArtifactInfo:
+        info = self.store.resolve(ref, kind, domain)
+        if ref is None:
+            progress.log(f"using the newest {kind}: {info.id}")
+        return info
+
+    def emit(self, outcome: StageOutcome, **extra: Any) -> None:
+        """One JSON object, or a human summary on stderr and the artifact path as stdout's last line."""
+        payload = {**outcome.as_json(), **extra}
+        if self.json_mode:
+            print(json.dumps(payload))
+            return
+        status = "cached" if outcome.cached else ("resumed" if outcome.resumed else "computed")
+        details = ", ".join(f"{k}={v}" for k, v in payload.items() if k not in ("artifact", "id", "kind"))
+        progress.log(f"{outcome.info.kind} {outcome.info.id} ({status}): {details}")
+        print(outcome.info.path)
+
+    def emit_data(self, payload: dict[str, Any], last_line: str) -> None:
+        if self.json_mode:
+            print(json.dumps(payload))
+        else:
+            print(last_line)
+
+
+def device(name: str) -> torch.device:
+    if name not in DEVICES:
+        raise HtmError(f"unknown device {name!r}; choose one of {', '.join(DEVICES)}")
+    return choose_device(name)

@@ -1,0 +1,115 @@
+"""`htm train-cvae`, `htm train-cpc` and `htm train-inverse`."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from htmcli.options import (
+    CvaeRef,
+    DatasetRef,
+    DeviceOpt,
+    ForceOpt,
+    JsonOpt,
+    PresetOpt,
+    QuietOpt,
+    SeedOpt,
+    StoreOpt,
+)
+from htmcli.session import Session, device
+from stages.config import CpcConfig, CvaeConfig, InverseConfig, field_help, preset_config
+from stages.train_cpc import train_cpc
+from stages.train_cvae import train_cvae
+from stages.train_inverse import train_inverse
+
+
+def _help(cls: type, name: str) -> object:
+    return typer.Option(help=field_help(cls, name))
+
+
+def train_cvae_command(
+    dataset: DatasetRef = None,
+    epochs: Annotated[int | None, _help(CvaeConfig, "epochs")] = None,
+    batches_per_epoch: Annotated[int | None, _help(CvaeConfig, "batches_per_epoch")] = None,
+    image_size: Annotated[int | None, _help(CvaeConfig, "image_size")] = None,
+    latent_dim: Annotated[int | None, _help(CvaeConfig, "latent_dim")] = None,
+    sigma: Annotated[float | None, _help(CvaeConfig, "sigma")] = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Train the conditional VAE p(o | c). Reads a `dataset`; writes a `cvae` artifact. Resumes from the
+    last finished epoch after a kill."""
+    session = Session.open(store, json_out, quiet)
+    data = session.resolve(dataset, "dataset")
+    config = preset_config(
+        CvaeConfig,
+        preset,
+        epochs=epochs,
+        batches_per_epoch=batches_per_epoch,
+        image_size=image_size,
+        latent_dim=latent_dim,
+        sigma=sigma,
+    )
+    session.emit(train_cvae(session.store, data, config, seed, device(device_name), force))
+
+
+def train_cpc_command(
+    dataset: DatasetRef = None,
+    cvae: CvaeRef = None,
+    epochs: Annotated[int | None, _help(CpcConfig, "epochs")] = None,
+    batches_per_epoch: Annotated[int | None, _help(CpcConfig, "batches_per_epoch")] = None,
+    max_k: Annotated[int | None, _help(CpcConfig, "max_k")] = None,
+    hallucinated_negatives: Annotated[int | None, _help(CpcConfig, "hallucinated_negatives")] = None,
+    init_from_cvae: Annotated[bool | None, _help(CpcConfig, "init_from_cvae")] = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Train the CPC connectivity model f(o, o') = exp(z'^T W z). Reads a `dataset` and a `cvae` (its
+    samples are extra negatives); writes a `connectivity` artifact."""
+    session = Session.open(store, json_out, quiet)
+    data = session.resolve(dataset, "dataset")
+    cvae_info = session.resolve(cvae, "cvae", data.domain)
+    config = preset_config(
+        CpcConfig,
+        preset,
+        epochs=epochs,
+        batches_per_epoch=batches_per_epoch,
+        max_k=max_k,
+        hallucinated_negatives=hallucinated_negatives,
+        init_from_cvae=init_from_cvae,
+    )
+    session.emit(train_cpc(session.store, data, cvae_info, config, seed, device(device_name), force))
+
+
+def train_inverse_command(
+    dataset: DatasetRef = None,
+    epochs: Annotated[int | None, _help(InverseConfig, "epochs")] = None,
+    batches_per_epoch: Annotated[int | None, _help(InverseConfig, "batches_per_epoch")] = None,
+    max_k: Annotated[int | None, _help(InverseConfig, "max_k")] = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Train the inverse model a = pi(o, o_target, c) on real frames. Reads a `dataset`; writes an
+    `inverse` artifact."""
+    session = Session.open(store, json_out, quiet)
+    data = session.resolve(dataset, "dataset")
+    config = preset_config(
+        InverseConfig, preset, epochs=epochs, batches_per_epoch=batches_per_epoch, max_k=max_k
+    )
+    session.emit(train_inverse(session.store, data, config, seed, device(device_name), force))

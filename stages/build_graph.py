@@ -1,0 +1,77 @@
+"""`htm build-graph`: embed every node once and score all N x N transitions as one matrix product."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import torch
+
+from artifacts.h5io import write_array
+from artifacts.store import ArtifactInfo, Store
+from stages.config import GraphConfig, as_params
+from stages.models import load_connectivity
+from stages.nets import Connectivity, to_tensor
+from stages.planning import edge_weights
+from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+
+VERSION = 1
+EMBED_BATCH = 512
+
+
+@torch.no_grad()
+def embed(model: Connectivity, images: np.ndarray, context: np.ndarray, device: torch.device) -> torch.Tensor:
+    """z = g(o, c) for uint8 images (B, h, w, 3) of one context (h, w, 3)."""
+    ctx = to_tensor(context[None], device)
+    parts = []
+    for start in range(0, len(images), EMBED_BATCH):
+        batch = to_tensor(images[start : start + EMBED_BATCH], device)
+        parts.append(model.embed(batch, ctx.expand(len(batch), -1, -1, -1)))
+    return torch.cat(parts)
+
+
+def read_nodes(info: ArtifactInfo) -> tuple[np.ndarray, np.ndarray]:
+    with h5py.File(info.path, "r") as f:
+        return f["images"][()], f["context"][0]
+
+
+def build_graph(
+    store: Store,
+    nodes_info: ArtifactInfo,
+    connectivity_info: ArtifactInfo,
+    config: GraphConfig,
+    device: torch.device,
+    force: bool = False,
+) -> StageOutcome:
+    spec = StageSpec(
+        "build-graph",
+        "graph",
+        VERSION,
+        as_params(config),
+        {"nodes": nodes_info, "connectivity": connectivity_info},
+        nodes_info.domain,
+    )
+
+    @torch.no_grad()
+    def compute(work: Work) -> Writer:
+        model = load_connectivity(connectivity_info, device)
+        images, context = read_nodes(nodes_info)
+        if images.shape[1] != model.hparams["image_size"]:
+            from artifacts.errors import HtmError
+
+            raise HtmError(
+                f"the nodes are {images.shape[1]} px but the connectivity model works at "
+                f"{model.hparams['image_size']} px; hallucinate with a CVAE of the same size"
+            )
+        z = embed(model, images, context, device)
+        log_scores = model.log_scores(z, z).cpu().numpy()
+        weights = edge_weights(log_scores, config.weight)
+        work.summary = {"nodes": len(images), "weight": config.weight}
+
+        def write(f: h5py.File) -> None:
+            write_array(f, "embeddings", z.cpu().numpy())
+            write_array(f, "log_scores", log_scores)
+            write_array(f, "weights", weights)
+
+        return write
+
+    return run_stage(store, spec, compute, force=force)

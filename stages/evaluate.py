@@ -1,0 +1,70 @@
+"""`htm evaluate`: HTM on held-out tasks, reporting success, distance, steps and plan quality."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import torch
+
+from artifacts.h5io import write_array, write_json_attr
+from artifacts.store import Store
+from stages.domains import make_domain
+from stages.execute import (
+    Episode,
+    Models,
+    PlanningSettings,
+    aggregate,
+    run_tasks,
+    tasks_digest,
+    write_episode,
+)
+from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+from stages.tasks import Task, held_out_task
+
+VERSION = 1
+
+
+def test_tasks(domain_name: str, n_tasks: int) -> list[Task]:
+    domain = make_domain(domain_name)
+    tasks = [held_out_task(domain, "test", i) for i in range(n_tasks)]
+    domain.close()
+    return tasks
+
+
+def evaluate(
+    store: Store,
+    tasks: list[Task],
+    models: Models,
+    settings: PlanningSettings,
+    device: torch.device,
+    force: bool = False,
+) -> StageOutcome:
+    spec = StageSpec(
+        "evaluate",
+        "evaluation",
+        VERSION,
+        settings.as_params(),
+        models.as_inputs(),
+        tasks[0].domain,
+        extra_keys={"tasks": tasks_digest(tasks)},
+    )
+
+    def compute(work: Work) -> Writer:
+        episodes = run_tasks(store, tasks, models, settings, device)
+        work.summary = aggregate(episodes)
+
+        def write(f: h5py.File) -> None:
+            _write_table(f, episodes)
+            write_json_attr(f, "tasks", [t.to_json(make_domain(t.domain)) for t in tasks])
+            for i, episode in enumerate(episodes):
+                write_episode(f.create_group(f"task-{i:03d}"), episode, with_frames=False)
+
+        return write
+
+    return run_stage(store, spec, compute, force=force)
+
+
+def _write_table(f: h5py.File, episodes: list[Episode]) -> None:
+    table = f.create_group("results")
+    for name in ("success", "final_distance", "steps", "blocked", "fidelity", "feasibility", "completeness"):
+        write_array(table, name, np.array([e.summary()[name] for e in episodes]))

@@ -1,0 +1,300 @@
+"""`htm execute`: follow a visual plan in the simulator with the inverse model, replanning as it goes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import h5py
+import numpy as np
+import torch
+
+from artifacts.h5io import write_array, write_images
+from artifacts.keys import array_digest, canonical_json
+from artifacts.store import ArtifactInfo, Store
+from stages import progress
+from stages.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig, as_params
+from stages.domains import make_domain
+from stages.domains.base import Domain
+from stages.images import display_size, resize, save_png, save_video, strip
+from stages.models import load_inverse
+from stages.nets import InverseModel, to_tensor
+from stages.plan import Planner, VisualPlan, make_planner, prepare_graph
+from stages.plan_scores import SceneGeometry, score_plan
+from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+from stages.tasks import Task, render_task
+
+VERSION = 1
+
+
+@dataclass(frozen=True)
+class Limits:
+    max_steps: int
+    replan_every: int
+    threshold: float
+    stall_steps: int
+
+    @classmethod
+    def of(cls, config: ExecuteConfig, task: Task, domain: Domain) -> Limits:
+        return cls(
+            max_steps=config.max_steps or task.max_steps or domain.max_steps,
+            replan_every=config.replan_every or task.replan_every or domain.replan_every,
+            threshold=config.threshold or task.threshold or domain.success_threshold,
+            stall_steps=config.stall_steps,
+        )
+
+
+@dataclass
+class Episode:
+    observations: list[np.ndarray]
+    states: list[np.ndarray]
+    actions: list[np.ndarray] = field(default_factory=list)
+    plans: list[VisualPlan] = field(default_factory=list)
+    scores: list[dict[str, float]] = field(default_factory=list)
+    success: bool = False
+    final_distance: float = float("inf")
+    blocked: bool = False
+
+    @property
+    def steps(self) -> int:
+        return len(self.actions)
+
+    def mean_score(self, name: str) -> float:
+        return float(np.mean([s[name] for s in self.scores])) if self.scores else float("nan")
+
+    def summary(self) -> dict[str, float | bool | int]:
+        return {
+            "success": self.success,
+            "final_distance": round(self.final_distance, 4),
+            "steps": self.steps,
+            "replans": len(self.plans) - 1,
+            "blocked": self.blocked,
+            **{name: round(self.mean_score(name), 4) for name in ("fidelity", "feasibility", "completeness")},
+        }
+
+
+class Follower:
+    """Chooses the waypoint and the action: the furthest plan image the energy model links the observation
+    to (never moving backwards along a plan), and the inverse model's action towards it."""
+
+    def __init__(self, planner: Planner, inverse: InverseModel, context: np.ndarray, device: torch.device):
+        self.planner, self.inverse, self.device = planner, inverse, device
+        self.context = to_tensor(context[None], device)
+        self.target = 1
+
+    def reach_threshold(self, plan: VisualPlan) -> float:
+        """log p above which the observation counts as linked to a plan image (the plan's edge threshold)."""
+        return plan.threshold if np.isfinite(plan.threshold) else float(np.log(1.0 / self.planner.size))
+
+    def advance(self, obs: np.ndarray, plan: VisualPlan) -> int:
+        z = self.planner.embed(obs[None])[0]
+        log_p = self.planner.log_p_to_plan(z, plan)
+        linked = np.nonzero(log_p[self.target :] >= self.reach_threshold(plan))[0]
+        if linked.size:
+            self.target += int(linked.max())
+        return self.target
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, plan: VisualPlan) -> np.ndarray:
+        target = plan.images[self.advance(obs, plan)]
+        batch = to_tensor(np.stack([obs, target]), self.device)
+        return self.inverse(batch[:1], batch[1:], self.context)[0].cpu().numpy()
+
+
+def geometry_for(domain: Domain, image_size: int) -> SceneGeometry:
+    return SceneGeometry(metres_per_pixel=domain.metres_per_pixel * domain.image_size / image_size)
+
+
+def run_episode(
+    domain: Domain,
+    task: Task,
+    planner: Planner,
+    inverse: InverseModel,
+    config: ExecuteConfig,
+    device: torch.device,
+) -> Episode:
+    limits = Limits.of(config, task, domain)
+    size = planner.graph.images.shape[1]
+    context_full, start_full, goal_full = render_task(domain, task)
+    context, goal = resize(context_full, size), resize(goal_full, size)
+    geometry = geometry_for(domain, size)
+    follower = Follower(planner, inverse, context, device)
+    episode = Episode(
+        [start_full], [task.start.copy()], blocked=domain.is_blocked(task.context, task.start, task.goal)
+    )
+
+    def replan(obs: np.ndarray) -> VisualPlan:
+        plan = planner.plan(obs, goal)
+        episode.plans.append(plan)
+        episode.scores.append(vars(score_plan(plan.images, context, goal, geometry)))
+        follower.target = 1
+        return plan
+
+    obs = resize(start_full, size)
+    plan = replan(obs)
+    still = 0
+    for step in range(limits.max_steps):
+        if domain.distance(episode.states[-1], task.goal) <= limits.threshold:
+            break
+        if step and (step % limits.replan_every == 0 or still >= limits.stall_steps):
+            plan, still = replan(obs), 0
+        action = follower.act(obs, plan)
+        state = domain.step(action)
+        frame = domain.render()
+        still = still + 1 if np.array_equal(frame, episode.observations[-1]) else 0
+        episode.actions.append(action.astype(np.float32))
+        episode.states.append(state.copy())
+        episode.observations.append(frame)
+        obs = resize(frame, size)
+    episode.final_distance = domain.distance(episode.states[-1], task.goal)
+    episode.success = episode.final_distance <= limits.threshold
+    return episode
+
+
+@dataclass(frozen=True)
+class Models:
+    cvae: ArtifactInfo
+    connectivity: ArtifactInfo
+    inverse: ArtifactInfo
+
+    def as_inputs(self) -> dict[str, ArtifactInfo]:
+        return {"cvae": self.cvae, "connectivity": self.connectivity, "inverse": self.inverse}
+
+
+@dataclass(frozen=True)
+class PlanningSettings:
+    hallucinate: HallucinateConfig
+    graph: GraphConfig
+    plan: PlanConfig
+    execute: ExecuteConfig
+    seed: int
+
+    def as_params(self) -> dict[str, object]:
+        return {
+            "hallucinate": as_params(self.hallucinate),
+            "graph": as_params(self.graph),
+            "plan": as_params(self.plan),
+            "execute": as_params(self.execute),
+            "seed": self.seed,
+        }
+
+
+def run_tasks(
+    store: Store, tasks: list[Task], models: Models, settings: PlanningSettings, device: torch.device
+) -> list[Episode]:
+    """Each task: hallucinate and build its context's graph (cached artifacts), then follow the plan."""
+    inverse = load_inverse(models.inverse, device)
+    episodes = []
+    domains: dict[str, Domain] = {}
+    with progress.bar("execute", len(tasks)) as advance:
+        for task in tasks:
+            domain = domains.setdefault(task.domain, make_domain(task.domain))
+            context_image, _, _ = render_task(domain, task)
+            nodes, graph = prepare_graph(
+                store,
+                models.cvae,
+                models.connectivity,
+                context_image,
+                settings.hallucinate,
+                settings.graph,
+                settings.seed,
+                device,
+            )
+            planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
+            episode = run_episode(domain, task, planner, inverse, settings.execute, device)
+            episodes.append(episode)
+            advance(success=f"{sum(e.success for e in episodes)}/{len(episodes)}")
+    for domain in domains.values():
+        domain.close()
+    return episodes
+
+
+def tasks_digest(tasks: list[Task]) -> str:
+    domains = {t.domain: make_domain(t.domain) for t in tasks}
+    return array_digest(
+        np.frombuffer(canonical_json([t.to_json(domains[t.domain]) for t in tasks]).encode(), np.uint8)
+    )
+
+
+def aggregate(episodes: list[Episode]) -> dict[str, float]:
+    """Means over tasks, and the success rate on tasks whose straight line is blocked."""
+    blocked = [e for e in episodes if e.blocked]
+    summary = {
+        "tasks": len(episodes),
+        "success_rate": float(np.mean([e.success for e in episodes])),
+        "final_distance": float(np.mean([e.final_distance for e in episodes])),
+        "steps": float(np.mean([e.steps for e in episodes])),
+        "blocked_tasks": len(blocked),
+        "blocked_success_rate": float(np.mean([e.success for e in blocked])) if blocked else float("nan"),
+    }
+    for name in ("fidelity", "feasibility", "completeness"):
+        summary[name] = float(np.nanmean([e.mean_score(name) for e in episodes]))
+    return {k: round(v, 4) if isinstance(v, float) else v for k, v in summary.items()}
+
+
+def write_episode(group: h5py.Group, episode: Episode, with_frames: bool) -> None:
+    if with_frames:
+        write_images(group, "observations", np.stack(episode.observations))
+    write_array(group, "states", np.stack(episode.states))
+    write_array(
+        group, "actions", np.stack(episode.actions) if episode.actions else np.zeros((0, 2), np.float32)
+    )
+    write_images(group, "plan", episode.plans[0].images)
+    for name, value in episode.summary().items():
+        group.attrs[name] = value
+
+
+def execute(
+    store: Store,
+    tasks: list[Task],
+    models: Models,
+    settings: PlanningSettings,
+    device: torch.device,
+    force: bool = False,
+) -> StageOutcome:
+    spec = StageSpec(
+        "execute",
+        "execution",
+        VERSION,
+        settings.as_params(),
+        models.as_inputs(),
+        tasks[0].domain,
+        extra_keys={"tasks": tasks_digest(tasks)},
+    )
+    episodes: list[Episode] = []
+
+    def compute(work: Work) -> Writer:
+        episodes.extend(run_tasks(store, tasks, models, settings, device))
+        if len(episodes) == 1:
+            work.summary = episodes[0].summary()
+        else:
+            work.summary = {
+                "success": [e.success for e in episodes],
+                "final_distance": [round(e.final_distance, 4) for e in episodes],
+                **aggregate(episodes),
+            }
+
+        def write(f: h5py.File) -> None:
+            for i, episode in enumerate(episodes):
+                write_episode(f.create_group(f"task-{i:03d}"), episode, with_frames=True)
+
+        return write
+
+    outcome = run_stage(store, spec, compute, force=force)
+    if episodes:
+        write_media(outcome.info, episodes)
+    return outcome
+
+
+def media_paths(info: ArtifactInfo, index: int) -> tuple[str, str]:
+    stem = info.path.with_suffix("")
+    return f"{stem}-{index:03d}.mp4", f"{stem}-{index:03d}-plan.png"
+
+
+def write_media(info: ArtifactInfo, episodes: list[Episode]) -> None:
+    """A video of each executed trajectory and a strip of its first plan, beside the artifact."""
+    from pathlib import Path
+
+    for i, episode in enumerate(episodes):
+        video, plan_png = media_paths(info, i)
+        save_video(Path(video), np.stack(episode.observations))
+        save_png(Path(plan_png), strip(display_size(episode.plans[0].images, 64)))

@@ -1,0 +1,59 @@
+"""`htm hallucinate`: N samples of p(o | c) for one context image, the nodes of the planning graph."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import torch
+
+from artifacts.h5io import write_images
+from artifacts.keys import array_digest
+from artifacts.store import ArtifactInfo, Store
+from stages.config import HallucinateConfig, as_params
+from stages.images import resize
+from stages.models import load_cvae
+from stages.nets import to_tensor, to_uint8
+from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+
+VERSION = 1
+
+
+def model_context(context_image: np.ndarray, image_size: int) -> np.ndarray:
+    """The context image at the networks' resolution."""
+    return resize(context_image, image_size)
+
+
+def hallucinate(
+    store: Store,
+    cvae_info: ArtifactInfo,
+    context_image: np.ndarray,
+    config: HallucinateConfig,
+    seed: int,
+    device: torch.device,
+    force: bool = False,
+) -> StageOutcome:
+    cvae = load_cvae(cvae_info, device)
+    context = model_context(context_image, cvae.hparams["image_size"])
+    spec = StageSpec(
+        "hallucinate",
+        "nodes",
+        VERSION,
+        {**as_params(config), "seed": seed},
+        {"cvae": cvae_info},
+        cvae_info.domain,
+        extra_keys={"context": array_digest(context)},
+    )
+
+    def compute(work: Work) -> Writer:
+        generator = torch.Generator(device=device).manual_seed(seed)
+        samples = cvae.sample(to_tensor(context[None], device), config.n_samples, generator)
+        images = to_uint8(samples)
+        work.summary = {"n_samples": config.n_samples, "image_size": int(context.shape[0])}
+
+        def write(f: h5py.File) -> None:
+            write_images(f, "images", images)
+            write_images(f, "context", context[None])
+
+        return write
+
+    return run_stage(store, spec, compute, force=force)

@@ -1,0 +1,85 @@
+"""Graph search over hallucinated observations: edge weights, automatic pruning, Dijkstra."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order, dijkstra
+from scipy.special import logsumexp
+
+WEIGHTS = ("density", "energy")
+
+
+def normalised_log_scores(log_scores: np.ndarray) -> np.ndarray:
+    """log p(i -> j) = log f(i -> j) - log sum_s f(i -> s), self-transitions excluded from the sum."""
+    masked = log_scores.astype(np.float64, copy=True)
+    np.fill_diagonal(masked, -np.inf)
+    return masked - logsumexp(masked, axis=1, keepdims=True)
+
+
+def edge_weights(log_scores: np.ndarray, weight: str) -> np.ndarray:
+    """Weight of edge i -> j: the density ratio sum_s f(i, s) / f(i, j), or the energy 1 / f(i, j)."""
+    if weight == "density":
+        return np.exp(-normalised_log_scores(log_scores))
+    if weight == "energy":
+        shifted = log_scores - log_scores.max()
+        weights = np.exp(-np.clip(shifted, -700, 0))
+        np.fill_diagonal(weights, np.inf)
+        return weights
+    raise ValueError(f"unknown edge weight {weight!r}; choose one of {', '.join(WEIGHTS)}")
+
+
+def _reaches(log_p: np.ndarray, start: int, goal: int, threshold: float) -> bool:
+    graph = csr_matrix(log_p >= threshold)
+    order = breadth_first_order(graph, start, directed=True, return_predecessors=False)
+    return bool(np.isin(goal, order))
+
+
+def connecting_threshold(log_p: np.ndarray, start: int, goal: int) -> float:
+    """The largest threshold on log p(i -> j) whose surviving edges still lead from start to goal."""
+    off_diagonal = log_p[~np.eye(len(log_p), dtype=bool)]
+    candidates = np.unique(off_diagonal[np.isfinite(off_diagonal)])
+    low, high = 0, len(candidates) - 1
+    while low < high:
+        mid = (low + high + 1) // 2
+        if _reaches(log_p, start, goal, candidates[mid]):
+            low = mid
+        else:
+            high = mid - 1
+    return float(candidates[low])
+
+
+@dataclass(frozen=True)
+class Path:
+    nodes: list[int]
+    cost: float
+    threshold: float
+    """Edges with log p below this were pruned (-inf when nothing was pruned)."""
+
+
+def shortest_path(
+    log_scores: np.ndarray,
+    start: int,
+    goal: int,
+    weight: str = "density",
+    prune: bool = True,
+    slack: float = 0.5,
+) -> Path:
+    """Dijkstra from start to goal; with `prune`, only edges with p >= slack x (tightest connecting p) remain."""
+    log_p = normalised_log_scores(log_scores)
+    weights = edge_weights(log_scores, weight)
+    threshold = -np.inf
+    if prune:
+        threshold = connecting_threshold(log_p, start, goal) + np.log(slack)
+    keep = (log_p >= threshold) & np.isfinite(weights)
+    np.fill_diagonal(keep, False)
+    graph = csr_matrix((weights[keep], np.nonzero(keep)), shape=weights.shape)
+    distances, predecessors = dijkstra(graph, directed=True, indices=start, return_predecessors=True)
+    if not np.isfinite(distances[goal]):
+        return Path([start, goal], float("inf"), float(threshold))
+    nodes = [goal]
+    while nodes[-1] != start:
+        nodes.append(int(predecessors[nodes[-1]]))
+    return Path(nodes[::-1], float(distances[goal]), float(threshold))

@@ -1,0 +1,94 @@
+"""`htm train-cvae`: the conditional VAE p(o | c) that hallucinates observations of a context."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import torch
+
+from artifacts.h5io import write_array, write_module
+from artifacts.store import ArtifactInfo, Store
+from stages.config import CvaeConfig, as_params
+from stages.data import Frames, float_images, load_frames
+from stages.nets import CVAE
+from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+from stages.training import train
+
+VERSION = 1
+
+
+def cvae_step(model: CVAE, frames: Frames, config: CvaeConfig, device: torch.device):  # noqa: ANN201
+    """One update's loss: Gaussian NLL plus a KL term whose weight ramps up over `kl_warmup`."""
+
+    def step(rng: np.random.Generator, fraction: float) -> float:
+        c, j, t, _ = frames.sample_index(rng, config.batch_size, max_ahead=1)
+        obs = float_images(frames.observations[c, j, t], device)
+        context = float_images(frames.contexts[c], device)
+        nll, kl = model.losses(obs, context, config.sigma)
+        beta = min(1.0, fraction / config.kl_warmup) if config.kl_warmup > 0 else 1.0
+        loss = (nll + beta * kl).mean()
+        loss.backward()
+        return float(loss.detach())
+
+    return step
+
+
+@torch.no_grad()
+def held_out_metrics(
+    model: CVAE, frames: Frames, config: CvaeConfig, device: torch.device
+) -> dict[str, float]:
+    rng = np.random.default_rng(12345)
+    c, j, t, _ = frames.sample_index(rng, 256, max_ahead=1)
+    obs, context = (
+        float_images(frames.observations[c, j, t], device),
+        float_images(frames.contexts[c], device),
+    )
+    nll, kl = model.losses(obs, context, config.sigma)
+    mse = float(nll.mean()) * 2 * config.sigma**2 / obs[0].numel()
+    return {"recon_mse": round(mse, 6), "kl": round(float(kl.mean()), 4)}
+
+
+def train_cvae(
+    store: Store,
+    dataset: ArtifactInfo,
+    config: CvaeConfig,
+    seed: int,
+    device: torch.device,
+    force: bool = False,
+) -> StageOutcome:
+    spec = StageSpec(
+        "train-cvae",
+        "cvae",
+        VERSION,
+        {**as_params(config), "seed": seed},
+        {"dataset": dataset},
+        dataset.domain,
+    )
+
+    def compute(work: Work) -> Writer:
+        frames = load_frames(dataset, config.image_size)
+        torch.manual_seed(seed)
+        model = CVAE(config.image_size, config.latent_dim, config.channels).to(device)
+        result = train(
+            model,
+            cvae_step(model, frames, config, device),
+            epochs=config.epochs,
+            batches_per_epoch=config.batches_per_epoch,
+            lr=config.lr,
+            seed=seed,
+            work_dir=work.work_dir,
+            label="train-cvae",
+        )
+        work.resumed = result.resumed_from_epoch > 0
+        work.summary = {
+            **held_out_metrics(model, frames, config, device),
+            "resumed_from_epoch": result.resumed_from_epoch,
+        }
+
+        def write(f: h5py.File) -> None:
+            write_module(f.create_group("model"), model, model.hparams)
+            write_array(f, "epoch_losses", np.array(result.epoch_losses))
+
+        return write
+
+    return run_stage(store, spec, compute, force=force)

@@ -1,0 +1,112 @@
+"""`htm train-inverse`: the inverse model a = pi(o, o_target, c) that follows a visual plan."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import h5py
+import numpy as np
+import torch
+
+from artifacts.h5io import write_array, write_module
+from artifacts.store import ArtifactInfo, Store
+from stages.config import InverseConfig, as_params
+from stages.data import Frames, float_images, load_frames
+from stages.nets import InverseModel
+from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+from stages.training import train
+
+VERSION = 1
+
+
+def inverse_batch(
+    frames: Frames,
+    config: InverseConfig,
+    rng: np.random.Generator,
+    n: int,
+    bound: float,
+    device: torch.device,
+) -> tuple[torch.Tensor, ...]:
+    """(obs, target, context, label): the label is the summed action over the k steps, clipped to the range."""
+    c, j, t, k = frames.sample_index(rng, n, config.max_k)
+    steps = torch.arange(frames.length)
+    mask = (steps[None] >= torch.as_tensor(t)[:, None]) & (steps[None] < torch.as_tensor(t + k)[:, None])
+    summed = (frames.actions[c, j] * mask[..., None]).sum(1).clamp(-bound, bound)
+    return (
+        float_images(frames.observations[c, j, t], device),
+        float_images(frames.observations[c, j, t + k], device),
+        float_images(frames.contexts[c], device),
+        summed.to(device),
+    )
+
+
+def inverse_step(
+    model: InverseModel, frames: Frames, config: InverseConfig, device: torch.device
+) -> Callable[[np.random.Generator, float], float]:
+    bound = model.action_bound
+
+    def step(rng: np.random.Generator, fraction: float) -> float:
+        obs, target, context, label = inverse_batch(frames, config, rng, config.batch_size, bound, device)
+        loss = ((model(obs, target, context) - label) ** 2).mean() / bound**2
+        loss.backward()
+        return float(loss.detach())
+
+    return step
+
+
+@torch.no_grad()
+def held_out_error(model: InverseModel, frames: Frames, config: InverseConfig, device: torch.device) -> float:
+    """Mean absolute action error on a fixed batch, as a fraction of the action bound."""
+    obs, target, context, label = inverse_batch(
+        frames, config, np.random.default_rng(777), 512, model.action_bound, device
+    )
+    return float((model(obs, target, context) - label).abs().mean()) / model.action_bound
+
+
+def train_inverse(
+    store: Store,
+    dataset: ArtifactInfo,
+    config: InverseConfig,
+    seed: int,
+    device: torch.device,
+    force: bool = False,
+) -> StageOutcome:
+    spec = StageSpec(
+        "train-inverse",
+        "inverse",
+        VERSION,
+        {**as_params(config), "seed": seed},
+        {"dataset": dataset},
+        dataset.domain,
+    )
+
+    def compute(work: Work) -> Writer:
+        frames = load_frames(dataset, config.image_size)
+        meta = frames.metadata
+        torch.manual_seed(seed)
+        model = InverseModel(config.image_size, config.channels, meta["action_dim"], meta["action_bound"]).to(
+            device
+        )
+        result = train(
+            model,
+            inverse_step(model, frames, config, device),
+            epochs=config.epochs,
+            batches_per_epoch=config.batches_per_epoch,
+            lr=config.lr,
+            seed=seed,
+            work_dir=work.work_dir,
+            label="train-inverse",
+        )
+        work.resumed = result.resumed_from_epoch > 0
+        work.summary = {
+            "action_error": round(held_out_error(model, frames, config, device), 4),
+            "resumed_from_epoch": result.resumed_from_epoch,
+        }
+
+        def write(f: h5py.File) -> None:
+            write_module(f.create_group("model"), model, model.hparams)
+            write_array(f, "epoch_losses", np.array(result.epoch_losses))
+
+        return write
+
+    return run_stage(store, spec, compute, force=force)
