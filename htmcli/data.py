@@ -70,7 +70,7 @@ def task_command(
     env = make_domain(_checked_domain(domain))
     task = held_out_task(env, split, index, seed)
     task_file = write_task_dir(out, task, env)
-    blocked = env.is_blocked(task.context, task.start, task.goal)
+    blocked = bool(env.is_blocked(task.context, task.start, task.goal))
     env.close()
     payload = {
         "task": str(task_file.resolve()),

@@ -122,6 +122,9 @@ def build_graph_command(
     json_out: JsonOpt = False,
     force: ForceOpt = False,
     device_name: DeviceOpt = "auto",
+    seed: Annotated[
+        int, typer.Option("--seed", help="Accepted like every stage's; the graph is deterministic.")
+    ] = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
 ) -> None:

@@ -38,7 +38,7 @@ class Session:
         """One JSON object, or a human summary on stderr and the artifact path as stdout's last line."""
         payload = {**outcome.as_json(), **extra}
         if self.json_mode:
-            print(json.dumps(payload))
+            print(json.dumps(payload, default=_plain))
             return
         status = "cached" if outcome.cached else ("resumed" if outcome.resumed else "computed")
         details = ", ".join(f"{k}={v}" for k, v in payload.items() if k not in ("artifact", "id", "kind"))
@@ -47,9 +47,15 @@ class Session:
 
     def emit_data(self, payload: dict[str, Any], last_line: str) -> None:
         if self.json_mode:
-            print(json.dumps(payload))
+            print(json.dumps(payload, default=_plain))
         else:
             print(last_line)
+
+
+def _plain(value: Any) -> Any:
+    if hasattr(value, "item"):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
 def device(name: str) -> torch.device:

@@ -58,6 +58,7 @@ def train(
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
     result = TrainResult()
+    work_dir.mkdir(parents=True, exist_ok=True)
     checkpoint = work_dir / CHECKPOINT
     start_epoch = 0
     if checkpoint.exists():

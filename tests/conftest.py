@@ -1,0 +1,51 @@
+"""Shared fixtures: a tiny trained pipeline, built once per test session."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+import torch
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from artifacts.store import ArtifactInfo, Store  # noqa: E402
+from stages.collect import collect  # noqa: E402
+from stages.config import CollectConfig, CpcConfig, CvaeConfig, InverseConfig, preset_config  # noqa: E402
+from stages.train_cpc import train_cpc  # noqa: E402
+from stages.train_cvae import train_cvae  # noqa: E402
+from stages.train_inverse import train_inverse  # noqa: E402
+
+CPU = torch.device("cpu")
+
+
+@dataclass(frozen=True)
+class TinyPipeline:
+    root: Path
+    dataset: ArtifactInfo
+    cvae: ArtifactInfo
+    connectivity: ArtifactInfo
+    inverse: ArtifactInfo
+
+    def copy_store(self, destination: Path) -> Store:
+        shutil.copytree(self.root, destination)
+        return Store(destination)
+
+
+@pytest.fixture(scope="session")
+def tiny_pipeline(tmp_path_factory: pytest.TempPathFactory) -> TinyPipeline:
+    root = tmp_path_factory.mktemp("tiny-store")
+    store = Store(root)
+    dataset = collect(store, "wall", preset_config(CollectConfig, "tiny"), seed=0).info
+    cvae = train_cvae(store, dataset, preset_config(CvaeConfig, "tiny"), 0, CPU).info
+    connectivity = train_cpc(store, dataset, cvae, preset_config(CpcConfig, "tiny"), 0, CPU).info
+    inverse = train_inverse(store, dataset, preset_config(InverseConfig, "tiny"), 0, CPU).info
+    return TinyPipeline(root, dataset, cvae, connectivity, inverse)
+
+
+@pytest.fixture
+def store(tmp_path: Path) -> Store:
+    return Store(tmp_path / "store")

@@ -1,0 +1,216 @@
+"""The command line as a user meets it: help, output contract, and one-line errors for bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import h5py
+import numpy as np
+import pytest
+
+STAGE_COMMANDS = [
+    "collect",
+    "train-cvae",
+    "train-cpc",
+    "train-inverse",
+    "hallucinate",
+    "build-graph",
+    "plan",
+    "execute",
+]
+OTHER_COMMANDS = ["task", "evaluate", "run", "ls", "show"]
+
+
+def htm(
+    *args: str, store: Path | None = None, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess[str]:
+    full_env = {**os.environ, **(env or {})}
+    full_env.pop("HTM_DEBUG", None)
+    cmd = [sys.executable, "-m", "htmcli", *args]
+    if store is not None:
+        cmd += ["--store", str(store)]
+    return subprocess.run(cmd, capture_output=True, text=True, env=full_env, timeout=300)
+
+
+def assert_one_line_error(result: subprocess.CompletedProcess[str], fragment: str) -> None:
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.startswith("htm: error:")]
+    assert len(lines) == 1 and fragment in lines[0], result.stderr
+
+
+def test_help_lists_every_command() -> None:
+    result = htm("--help")
+    assert result.returncode == 0
+    for name in STAGE_COMMANDS + OTHER_COMMANDS:
+        assert name in result.stdout
+
+
+@pytest.mark.parametrize("name", STAGE_COMMANDS + OTHER_COMMANDS)
+def test_each_command_has_help_saying_what_it_reads_and_writes(name: str) -> None:
+    result = htm(name, "--help")
+    assert result.returncode == 0
+    text = " ".join(result.stdout.split())
+    if name in STAGE_COMMANDS:
+        for option in ("--store", "--json", "--force", "--seed", "--preset"):
+            assert option in text
+        assert "writes" in text.lower()
+
+
+def test_unknown_option_is_a_usage_error() -> None:
+    result = htm("collect", "--no-such-option")
+    assert result.returncode == 2
+
+
+def test_collect_json_and_pipeline_friendly_stdout(tmp_path: Path) -> None:
+    args = ("collect", "--preset", "tiny", "--contexts", "2", "--trajectories", "2", "--length", "3")
+    result = htm(*args, "--json", store=tmp_path)
+    assert result.returncode == 0, result.stderr
+    payload = json.loads(result.stdout)
+    assert {"artifact", "id", "kind", "cached", "resumed", "seconds"} <= set(payload)
+    assert payload["kind"] == "dataset" and not payload["cached"]
+    assert Path(payload["artifact"]).is_absolute() and Path(payload["artifact"]).exists()
+    again = htm(*args, store=tmp_path)
+    assert again.returncode == 0
+    assert again.stdout.strip().splitlines()[-1] == payload["artifact"]
+    assert "cached" in again.stderr
+
+
+def test_missing_image_is_one_line(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    result = htm("plan", "--context", "nope.png", "--start", "nope.png", "--goal", "nope.png", store=store)
+    assert_one_line_error(result, "does not exist")
+
+
+def test_unreadable_image_is_one_line(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(b"not a png")
+    result = htm("hallucinate", "--context", str(bad), store=store)
+    assert_one_line_error(result, "not a readable image")
+
+
+def test_missing_artifact_reference(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    assert_one_line_error(
+        htm("train-cvae", "--dataset", "dataset-0123456789ab", store=store), "no artifact with id"
+    )
+    assert_one_line_error(htm("show", "missing.h5", store=store), "does not exist")
+
+
+def test_wrong_kind_reference(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    result = htm("train-cpc", "--dataset", tiny_pipeline.cvae.id, store=store)
+    assert_one_line_error(result, "is a cvae artifact, but a dataset artifact is needed")
+
+
+def test_incompatible_format_version_and_store_untouched(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s")
+    path = store.root / "dataset" / tiny_pipeline.dataset.path.name
+    with h5py.File(path, "a") as f:
+        f.attrs["htm_format"] = "9.0"
+    before = sorted(p.name for p in store.root.rglob("*.h5"))
+    result = htm("train-cvae", "--dataset", str(path), "--preset", "tiny", store=store.root)
+    assert_one_line_error(result, "newer than this htm reads")
+    assert sorted(p.name for p in store.root.rglob("*.h5")) == before
+
+
+def test_empty_store_says_what_to_create(tmp_path: Path) -> None:
+    assert_one_line_error(htm("train-cvae", store=tmp_path / "empty"), "no dataset artifact")
+
+
+def test_bad_task_files(tmp_path: Path, tiny_pipeline) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    cases = {
+        "garbage.json": ("{not json", "not valid JSON"),
+        "missing.json": ('{"domain": "wall"}', "lacks context, start, goal"),
+        "domain.json": ('{"domain": "maze", "context": {}, "start": {}, "goal": {}}', "unknown domain"),
+        "inside.json": (
+            '{"domain": "wall", "context": {"wall_xy": [0, 0]}, "start": {"block_xy": [0, 0]},'
+            ' "goal": {"block_xy": [0.5, 0.5]}}',
+            "start state is invalid",
+        ),
+    }
+    for name, (text, fragment) in cases.items():
+        path = tmp_path / name
+        path.write_text(text)
+        assert_one_line_error(htm("execute", "--task", str(path), store=store), fragment)
+    assert_one_line_error(
+        htm("execute", "--task", str(tmp_path / "absent.json"), store=store), "does not exist"
+    )
+
+
+def test_task_command_writes_files(tmp_path: Path) -> None:
+    result = htm(
+        "task", "--domain", "wall", "--split", "test", "--index", "0", "--out", str(tmp_path / "t"), "--json"
+    )
+    assert result.returncode == 0, result.stderr
+    payload = json.loads(result.stdout)
+    assert payload["blocked"] is True and payload["domain"] == "wall"
+    for name in ("task.json", "context.png", "start.png", "goal.png"):
+        assert (tmp_path / "t" / name).exists()
+    image = cv2.imread(str(tmp_path / "t" / "start.png"))
+    assert image.shape == (64, 64, 3)
+    again = htm("task", "--index", "0", "--out", str(tmp_path / "u"))
+    assert (tmp_path / "u" / "task.json").read_text() == (tmp_path / "t" / "task.json").read_text()
+
+
+def test_odd_sized_and_grayscale_images_are_converted_with_a_warning(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    task_dir = tmp_path / "t"
+    assert htm("task", "--index", "1", "--out", str(task_dir)).returncode == 0
+    context = cv2.imread(str(task_dir / "context.png"))
+    cv2.imwrite(str(tmp_path / "big.png"), cv2.resize(context, (100, 100)))
+    cv2.imwrite(
+        str(tmp_path / "gray.png"), cv2.cvtColor(cv2.imread(str(task_dir / "goal.png")), cv2.COLOR_BGR2GRAY)
+    )
+    result = htm(
+        "plan",
+        "--context",
+        str(tmp_path / "big.png"),
+        "--start",
+        str(task_dir / "start.png"),
+        "--goal",
+        str(tmp_path / "gray.png"),
+        "--preset",
+        "tiny",
+        "--json",
+        store=store,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "resized to 64x64" in result.stderr and "grayscale" in result.stderr
+    assert json.loads(result.stdout)["kind"] == "plan"
+
+
+def test_ls_and_show_lineage(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    listing = json.loads(htm("ls", "--json", store=store).stdout)
+    kinds = [row["kind"] for row in listing["artifacts"]]
+    assert sorted(kinds) == ["connectivity", "cvae", "dataset", "inverse"]
+    shown = htm("show", tiny_pipeline.connectivity.id, store=store)
+    assert shown.returncode == 0
+    assert tiny_pipeline.dataset.id in shown.stdout and tiny_pipeline.cvae.id in shown.stdout
+    data = json.loads(htm("show", tiny_pipeline.connectivity.id, "--json", store=store).stdout)
+    assert {(d["depth"], d["id"]) for d in data["lineage"]} >= {
+        (1, tiny_pipeline.cvae.id),
+        (2, tiny_pipeline.dataset.id),
+    }
+
+
+def test_bad_device_and_weight(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    assert_one_line_error(htm("train-inverse", "--device", "tpu", store=store), "unknown device")
+    assert_one_line_error(htm("build-graph", "--weight", "cosine", store=store), "unknown --weight")
+
+
+def test_images_written_as_png_can_be_read_back(tmp_path: Path) -> None:
+    from stages.images import load_image, save_png
+
+    image = np.random.default_rng(0).integers(0, 255, (64, 64, 3), dtype=np.uint8)
+    save_png(tmp_path / "x.png", image)
+    assert np.array_equal(load_image(tmp_path / "x.png", 64, "test"), image)

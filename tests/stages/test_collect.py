@@ -1,0 +1,48 @@
+import h5py
+import numpy as np
+
+from artifacts.store import Store
+from stages.collect import _context_file, _save_context, collect, collect_context
+from stages.config import CollectConfig
+from stages.domains import make_domain
+from stages.domains.wall import INFLATED_HALF
+from stages.seeds import context_rng
+
+CONFIG = CollectConfig(n_contexts=3, n_trajectories=2, trajectory_length=5)
+
+
+def test_dataset_layout_and_physics(store: Store) -> None:
+    outcome = collect(store, "wall", CONFIG, seed=0)
+    with h5py.File(outcome.info.path) as f:
+        obs, actions, states = f["observations"], f["actions"][()], f["states"][()]
+        assert obs.shape == (3, 2, 6, 64, 64, 3) and obs.dtype == np.uint8
+        assert obs.compression is not None and obs.chunks is not None
+        assert actions.shape == (3, 2, 5, 2) and actions.dtype == np.float32
+        assert np.all(np.abs(actions) <= 0.05)
+        walls = f["contexts/params"][()]
+        assert f["contexts/images"].shape == (3, 64, 64, 3)
+    gaps = np.abs(states - walls[:, None, None, :])
+    assert not np.any(np.all(gaps < INFLATED_HALF, axis=-1))
+    assert outcome.info.summary["frames"] == 36
+
+
+def test_interrupted_collection_resumes_with_identical_data(tmp_path) -> None:
+    fresh = collect(Store(tmp_path / "a"), "wall", CONFIG, seed=0)
+    resumed_store = Store(tmp_path / "b")
+    spec_key = fresh.info.key
+    work = resumed_store.work_dir(spec_key)
+    domain = make_domain("wall")
+    _save_context(_context_file(work, 0), collect_context(domain, CONFIG, context_rng(0, 0)))
+    resumed = collect(resumed_store, "wall", CONFIG, seed=0)
+    assert resumed.resumed and not fresh.resumed
+    with h5py.File(fresh.info.path) as a, h5py.File(resumed.info.path) as b:
+        assert np.array_equal(a["observations"][()], b["observations"][()])
+        assert np.array_equal(a["states"][()], b["states"][()])
+    assert not work.exists()
+
+
+def test_seed_changes_the_data(store: Store) -> None:
+    a = collect(store, "wall", CONFIG, seed=0)
+    b = collect(store, "wall", CONFIG, seed=1)
+    with h5py.File(a.info.path) as fa, h5py.File(b.info.path) as fb:
+        assert not np.array_equal(fa["contexts/params"][()], fb["contexts/params"][()])

@@ -1,0 +1,101 @@
+"""The whole tool on the tiny preset, driven through the command line as a shell pipeline would."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import cv2
+
+from tests.htmcli.test_cli import htm
+
+
+def test_tiny_run_then_everything_cached(tmp_path: Path) -> None:
+    store = tmp_path / "store"
+    first = htm("run", "--domain", "wall", "--preset", "tiny", "--json", store=store)
+    assert first.returncode == 0, first.stderr
+    payload = json.loads(first.stdout)
+    assert set(payload["stages"]) == {"collect", "train-cvae", "train-cpc", "train-inverse", "evaluate"}
+    assert not any(stage["cached"] for stage in payload["stages"].values())
+    assert 0.0 <= payload["success_rate"] <= 1.0 and payload["tasks"] == 2
+    second = json.loads(htm("run", "--domain", "wall", "--preset", "tiny", "--json", store=store).stdout)
+    assert second["cached"] and all(stage["cached"] for stage in second["stages"].values())
+    assert second["artifact"] == payload["artifact"]
+
+
+def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "store").root
+    d = tmp_path / "task"
+    assert htm("task", "--domain", "wall", "--split", "test", "--index", "3", "--out", str(d)).returncode == 0
+    images = [
+        "--context",
+        str(d / "context.png"),
+        "--start",
+        str(d / "start.png"),
+        "--goal",
+        str(d / "goal.png"),
+    ]
+    planned = htm(
+        "plan", *images, "--preset", "tiny", "--out", str(tmp_path / "strip.png"), "--json", store=store
+    )
+    assert planned.returncode == 0, planned.stderr
+    plan = json.loads(planned.stdout)
+    assert plan["kind"] == "plan" and Path(plan["artifact"]).exists()
+    strip = cv2.imread(plan["strip"])
+    assert strip is not None and strip.shape[0] == 128 and strip.shape[1] >= 2 * 128
+    assert (tmp_path / "strip.png").read_bytes() == Path(plan["strip"]).read_bytes()
+
+    replanned = json.loads(
+        htm(
+            "plan", *images[:4], "--goal", str(d / "start.png"), "--preset", "tiny", "--json", store=store
+        ).stdout
+    )
+    assert replanned["nodes"] == plan["nodes"] and replanned["graph"] == plan["graph"]
+    assert replanned["id"] != plan["id"]
+
+    executed = htm("execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store)
+    assert executed.returncode == 0, executed.stderr
+    result = json.loads(executed.stdout)
+    assert isinstance(result["success"], bool) and result["final_distance"] >= 0
+    assert Path(result["video"]).stat().st_size > 0 and Path(result["plan_strip"]).exists()
+
+    many = tmp_path / "tasks.jsonl"
+    lines = [json.loads((d / "task.json").read_text())] * 2
+    lines[1] = {**lines[1], "start": lines[0]["goal"], "goal": lines[0]["start"], "max_steps": 10}
+    many.write_text("\n".join(json.dumps(line) for line in lines) + "\n")
+    evaluated = htm("evaluate", "--task-file", str(many), "--preset", "tiny", "--json", store=store)
+    assert evaluated.returncode == 0, evaluated.stderr
+    summary = json.loads(evaluated.stdout)
+    assert summary["tasks"] == 2
+    for key in ("success_rate", "final_distance", "steps", "fidelity", "feasibility", "completeness"):
+        assert key in summary
+
+
+def test_sigkilled_training_resumes_from_its_last_epoch(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "store").root
+    for path in store.glob("cvae/*"):
+        path.unlink()
+    args = ["train-cvae", "--preset", "tiny", "--epochs", "40", "--batches-per-epoch", "10", "--json"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "htmcli", *args, "--store", str(store)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    deadline = time.time() + 120
+    while not list(store.glob(".work/*/checkpoint.pt")) and time.time() < deadline:
+        time.sleep(0.1)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    assert not list(store.glob("cvae/*.h5"))
+    resumed = htm(*args, store=store)
+    assert resumed.returncode == 0, resumed.stderr
+    payload = json.loads(resumed.stdout)
+    assert payload["resumed"] is True and payload["resumed_from_epoch"] >= 1
+    assert "resumed from epoch" in resumed.stderr
+    assert not list(store.rglob("*.partial")) and not list(store.glob(".work/*/checkpoint.pt"))
