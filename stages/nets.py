@@ -9,6 +9,9 @@ import torch
 from torch import nn
 
 
+LOGVAR_RANGE = (-8.0, 4.0)
+
+
 def conv_trunk(in_channels: int, channels: tuple[int, ...]) -> nn.Sequential:
     layers: list[nn.Module] = []
     for width in channels:
@@ -37,7 +40,11 @@ class ConvEncoder(nn.Module):
 
 
 class ContextDecoder(nn.Module):
-    """(z, context features, context image) -> image mean in [0, 1]; the context image joins at full size."""
+    """(z, context features, context image) -> image mean in [0, 1].
+
+    The decoder paints a foreground (colour and opacity per pixel) over the context image, so the static
+    scene is right from the first update and the likelihood's gradient goes to what moves.
+    """
 
     def __init__(self, latent_dim: int, context_dim: int, image_size: int, channels: tuple[int, ...]) -> None:
         super().__init__()
@@ -52,13 +59,16 @@ class ContextDecoder(nn.Module):
         self.out = nn.Sequential(
             nn.Conv2d(widths[-1] + 3, widths[-1], 3, padding=1),
             nn.LeakyReLU(0.2),
-            nn.Conv2d(widths[-1], 3, 3, padding=1),
+            nn.Conv2d(widths[-1], 4, 3, padding=1),
         )
+        with torch.no_grad():
+            self.out[-1].bias[0] = -3.0
 
     def forward(self, z: torch.Tensor, h_context: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
         x = self.fc(torch.cat([z, h_context], dim=1)).view(-1, self.widths[0], self.side, self.side)
-        x = self.up(x)
-        return torch.sigmoid(self.out(torch.cat([x, context], dim=1)))
+        x = self.out(torch.cat([self.up(x), context], dim=1))
+        alpha, colour = torch.sigmoid(x[:, :1]), torch.sigmoid(x[:, 1:])
+        return alpha * colour + (1 - alpha) * context
 
 
 class CVAE(nn.Module):
@@ -85,6 +95,7 @@ class CVAE(nn.Module):
         h = self.context_encoder(context)
         q_mu, q_logvar = self.posterior(torch.cat([obs, context], dim=1)).chunk(2, dim=1)
         p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
+        q_logvar, p_logvar = q_logvar.clamp(*LOGVAR_RANGE), p_logvar.clamp(*LOGVAR_RANGE)
         z = q_mu + torch.randn_like(q_mu) * (0.5 * q_logvar).exp()
         recon = self.decoder(z, h, context)
         nll = ((recon - obs) ** 2).flatten(1).sum(1) / (2 * sigma**2)
@@ -96,6 +107,7 @@ class CVAE(nn.Module):
         """n images from p(o | c) for one context image (1, 3, H, W)."""
         h = self.context_encoder(context)
         p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
+        p_logvar = p_logvar.clamp(*LOGVAR_RANGE)
         noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
         z = p_mu + noise * (0.5 * p_logvar).exp()
         return self.decoder(z, h.expand(n, -1), context.expand(n, -1, -1, -1))
@@ -105,6 +117,7 @@ class CVAE(nn.Module):
         """One image from p(o | c) per context image (B, 3, H, W)."""
         h = self.context_encoder(contexts)
         p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
+        p_logvar = p_logvar.clamp(*LOGVAR_RANGE)
         noise = torch.randn(p_mu.shape, generator=generator, device=contexts.device)
         return self.decoder(p_mu + noise * (0.5 * p_logvar).exp(), h, contexts)
 

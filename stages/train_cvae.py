@@ -14,7 +14,7 @@ from stages.nets import CVAE
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 from stages.training import train
 
-VERSION = 1
+VERSION = 2
 
 
 def cvae_step(model: CVAE, frames: Frames, config: CvaeConfig, device: torch.device):  # noqa: ANN201
