@@ -171,7 +171,7 @@ class Store:
         finally:
             partial.unlink(missing_ok=True)
 
-    def list(self, kind: str | None = None, domain: str | None = None) -> list[ArtifactInfo]:
+    def list_artifacts(self, kind: str | None = None, domain: str | None = None) -> list[ArtifactInfo]:
         """Complete artifacts, newest first."""
         kinds = (
             [kind]
@@ -194,7 +194,7 @@ class Store:
     def resolve(self, ref: str | None, kind: str, domain: str | None = None) -> ArtifactInfo:
         """An artifact named by a path to an ``.h5``, by its id, or (``None``) the newest of its kind."""
         if ref is None:
-            candidates = self.list(kind, domain)
+            candidates = self.list_artifacts(kind, domain)
             if not candidates:
                 where = f" for domain {domain!r}" if domain else ""
                 raise HtmError(f"no {kind} artifact{where} in {self.root}; create one first or pass --store")

@@ -44,7 +44,7 @@ def ls_command(
     session = Session.open(store, json_out, quiet=False)
     if kind is not None and kind not in KINDS:
         raise HtmError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
-    infos = session.store.list(kind)
+    infos = session.store.list_artifacts(kind)
     if json_out:
         print(json.dumps({"store": str(session.store.root.resolve()), "artifacts": [_row(i) for i in infos]}))
         return

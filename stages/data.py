@@ -38,7 +38,7 @@ class Frames:
         return self.observations.shape[2] - 1
 
     def sample_index(self, rng: np.random.Generator, n: int, max_ahead: int) -> tuple[np.ndarray, ...]:
-        """n random (context, trajectory, time, k) with 1 <= k <= max_ahead and time + k within the trajectory."""
+        """n random (context, trajectory, time, k), 1 <= k <= max_ahead, time + k within the trajectory."""
         k = rng.integers(1, min(max_ahead, self.length) + 1, size=n)
         t = (rng.random(n) * (self.length - k + 1)).astype(np.int64)
         c = rng.integers(self.n_contexts, size=n)

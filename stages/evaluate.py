@@ -17,6 +17,7 @@ from stages.execute import (
     run_tasks,
     tasks_digest,
     write_episode,
+    write_media,
 )
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 from stages.tasks import Task, held_out_task
@@ -49,8 +50,10 @@ def evaluate(
         extra_keys={"tasks": tasks_digest(tasks)},
     )
 
+    episodes: list[Episode] = []
+
     def compute(work: Work) -> Writer:
-        episodes = run_tasks(store, tasks, models, settings, device)
+        episodes.extend(run_tasks(store, tasks, models, settings, device))
         work.summary = aggregate(episodes)
 
         def write(f: h5py.File) -> None:
@@ -61,7 +64,10 @@ def evaluate(
 
         return write
 
-    return run_stage(store, spec, compute, force=force)
+    outcome = run_stage(store, spec, compute, force=force)
+    if episodes:
+        write_media(outcome.info, episodes)
+    return outcome
 
 
 def _write_table(f: h5py.File, episodes: list[Episode]) -> None:

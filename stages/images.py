@@ -73,7 +73,7 @@ def save_video(path: Path, frames: np.ndarray, fps: int = 20) -> None:
     """An MP4 (mp4v) of uint8 RGB frames."""
     frames = display_size(frames)
     h, w = frames.shape[1:3]
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"mp4v"), fps, (w, h))
     if not writer.isOpened():
         raise HtmError(f"could not open a video writer for {path}")
     for frame in frames:

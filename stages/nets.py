@@ -8,7 +8,6 @@ import numpy as np
 import torch
 from torch import nn
 
-
 LOGVAR_RANGE = (-8.0, 4.0)
 
 
@@ -56,13 +55,11 @@ class ContextDecoder(nn.Module):
         for w_in, w_out in zip(widths, (*widths[1:], widths[-1]), strict=True):
             ups += [nn.ConvTranspose2d(w_in, w_out, 4, stride=2, padding=1), nn.LeakyReLU(0.2)]
         self.up = nn.Sequential(*ups)
+        paint = nn.Conv2d(widths[-1], 4, 3, padding=1)
+        nn.init.constant_(paint.bias[:1], -3.0)  # type: ignore[index]
         self.out = nn.Sequential(
-            nn.Conv2d(widths[-1] + 3, widths[-1], 3, padding=1),
-            nn.LeakyReLU(0.2),
-            nn.Conv2d(widths[-1], 4, 3, padding=1),
+            nn.Conv2d(widths[-1] + 3, widths[-1], 3, padding=1), nn.LeakyReLU(0.2), paint
         )
-        with torch.no_grad():
-            self.out[-1].bias[0] = -3.0
 
     def forward(self, z: torch.Tensor, h_context: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
         x = self.fc(torch.cat([z, h_context], dim=1)).view(-1, self.widths[0], self.side, self.side)

@@ -67,7 +67,7 @@ def shortest_path(
     prune: bool = True,
     slack: float = 0.5,
 ) -> Path:
-    """Dijkstra from start to goal; with `prune`, only edges with p >= slack x (tightest connecting p) remain."""
+    """Dijkstra from start to goal; `prune` keeps only edges with p >= slack x the tightest connecting p."""
     log_p = normalised_log_scores(log_scores)
     weights = edge_weights(log_scores, weight)
     threshold = -np.inf

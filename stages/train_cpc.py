@@ -59,7 +59,7 @@ def contrastive_logits(
         frames.observations[cc, j, t + k],
         frames.observations[np.repeat(c, M), jn, tn],
     ]
-    if H:
+    if bank is not None and H:
         parts.append(bank[np.repeat(c, H), rng.integers(bank.shape[1], size=G * H)])
     images = float_images(torch.cat(parts), device)
     counts = [P, P, M] + ([H] if H else [])

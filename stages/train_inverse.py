@@ -27,7 +27,7 @@ def inverse_batch(
     bound: float,
     device: torch.device,
 ) -> tuple[torch.Tensor, ...]:
-    """(obs, target, context, label): the label is the summed action over the k steps, clipped to the range."""
+    """(obs, target, context, label): the label is the summed action of the k steps, clipped."""
     c, j, t, k = frames.sample_index(rng, n, config.max_k)
     steps = torch.arange(frames.length)
     mask = (steps[None] >= torch.as_tensor(t)[:, None]) & (steps[None] < torch.as_tensor(t + k)[:, None])

@@ -46,7 +46,7 @@ def test_resolve_by_path_id_and_newest(store: Store) -> None:
     assert store.resolve(str(first), "dataset").path == first.resolve()
     assert store.resolve(first.stem, "dataset").path == first.resolve()
     assert store.resolve(None, "dataset").path == second.resolve()
-    assert [i.path for i in store.list()] == [second.resolve(), first.resolve()]
+    assert [i.path for i in store.list_artifacts()] == [second.resolve(), first.resolve()]
 
 
 @pytest.mark.parametrize(

@@ -156,7 +156,7 @@ def test_task_command_writes_files(tmp_path: Path) -> None:
         assert (tmp_path / "t" / name).exists()
     image = cv2.imread(str(tmp_path / "t" / "start.png"))
     assert image.shape == (64, 64, 3)
-    again = htm("task", "--index", "0", "--out", str(tmp_path / "u"))
+    assert htm("task", "--index", "0", "--out", str(tmp_path / "u")).returncode == 0
     assert (tmp_path / "u" / "task.json").read_text() == (tmp_path / "t" / "task.json").read_text()
 
 

@@ -95,4 +95,4 @@ def test_tasks_in_one_context_share_its_graph(tiny_pipeline, tmp_path: Path) -> 
     models = Models(tiny_pipeline.cvae, tiny_pipeline.connectivity, tiny_pipeline.inverse)
     episodes = run_tasks(store, [first, second], models, settings(max_steps=5), CPU)
     assert len(episodes) == 2
-    assert len(store.list("nodes")) == 1 and len(store.list("graph")) == 1
+    assert len(store.list_artifacts("nodes")) == 1 and len(store.list_artifacts("graph")) == 1

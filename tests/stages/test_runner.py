@@ -35,7 +35,7 @@ def test_changed_parameter_computes_a_new_artifact(store: Store) -> None:
     a = run_stage(store, spec(a=1), counting_compute(calls))
     b = run_stage(store, spec(a=2), counting_compute(calls))
     assert a.info.key != b.info.key and len(calls) == 2
-    assert len(store.list("dataset")) == 2
+    assert len(store.list_artifacts("dataset")) == 2
 
 
 def test_force_recomputes(store: Store) -> None:
@@ -55,7 +55,7 @@ def test_failing_stage_leaves_the_store_as_it_was(store: Store) -> None:
 
     with pytest.raises(RuntimeError):
         run_stage(store, spec(a=2), broken)
-    assert [i.id for i in store.list()] == [kept.info.id]
+    assert [i.id for i in store.list_artifacts()] == [kept.info.id]
     assert kept.info.path.read_bytes() == before
     assert not list(Path(store.root).rglob("*.partial"))
     assert (store.root / ".work" / spec(a=2).key / "partial.npz").exists()

@@ -1,0 +1,32 @@
+# Set-up and checks on a fresh machine: `make test` and `make demo` create the virtual environment if needed.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+TORCH ?= torch==2.13.0
+STORE ?= htm-store
+export MUJOCO_GL ?= egl
+
+.PHONY: install test lint demo clean-store
+
+$(VENV)/.installed: pyproject.toml
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet "$(TORCH)"
+	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $@
+
+install: $(VENV)/.installed
+
+lint: install
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+	$(PY) -m mypy htmcli stages artifacts
+
+test: lint
+	$(PY) -m pytest
+
+demo: install
+	$(VENV)/bin/htm run --domain wall --preset quick --store $(STORE)
+	@echo "plan strips (PNG) and videos (MP4) of every evaluated task: $(STORE)/evaluation/"
+
+clean-store:
+	rm -rf $(STORE)
