@@ -38,7 +38,7 @@ from stages.domains import make_domain
 from stages.execute import Models, PlanningSettings, execute, media_paths
 from stages.hallucinate import hallucinate
 from stages.images import contact_sheet, load_image, save_png
-from stages.plan import plan_stage, prepare_graph, strip_path
+from stages.plan import plan_stage, prepare_graph, strip_path, write_plan_gif
 from stages.planning import WEIGHTS
 from stages.tasks import read_tasks
 
@@ -149,6 +149,9 @@ def plan_command(
     prune: Prune = None,
     slack: Slack = None,
     out: Annotated[Path | None, typer.Option(help="Also copy the plan's PNG strip to this file.")] = None,
+    gif: Annotated[
+        bool, typer.Option("--gif", help="Also write the plan as an animated GIF beside it.")
+    ] = False,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -195,7 +198,10 @@ def plan_command(
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(png, out)
-    session.emit(outcome, strip=str(png), nodes=nodes.info.id, graph=graph.info.id)
+    extra = {"strip": str(png), "nodes": nodes.info.id, "graph": graph.info.id}
+    if gif:
+        extra["gif"] = str(write_plan_gif(outcome.info))
+    session.emit(outcome, **extra)
 
 
 def execute_command(

@@ -88,3 +88,12 @@ def contact_sheet(images: np.ndarray, columns: int = 20, limit: int = 100) -> np
     grid = np.full((rows * columns, *shown.shape[1:]), 255, np.uint8)
     grid[: len(shown)] = shown
     return np.concatenate([strip(grid[r * columns : (r + 1) * columns], scale=1) for r in range(rows)])
+
+
+def save_gif(path: Path, frames: np.ndarray, frame_ms: int = 400) -> None:
+    """An animated GIF of uint8 RGB frames, shown at display size."""
+    animation = cv2.Animation()
+    animation.frames = [cv2.cvtColor(f, cv2.COLOR_RGB2BGR) for f in display_size(frames)]
+    animation.durations = [frame_ms] * len(frames)
+    if not cv2.imwriteanimation(str(path), animation):
+        raise HtmError(f"could not write {path}; check that its folder is writable")

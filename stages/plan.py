@@ -16,7 +16,7 @@ from artifacts.store import ArtifactInfo, Store
 from stages.build_graph import build_graph, embed, read_nodes
 from stages.config import GraphConfig, HallucinateConfig, PlanConfig, as_params
 from stages.hallucinate import hallucinate
-from stages.images import display_size, resize, save_png, strip
+from stages.images import display_size, resize, save_gif, save_png, strip
 from stages.models import load_connectivity
 from stages.nets import Connectivity
 from stages.planning import shortest_path
@@ -171,3 +171,10 @@ def plan_stage(
         with h5py.File(outcome.info.path, "r") as f:
             save_png(png, strip(display_size(f["images"][()], 64)))
     return outcome
+
+
+def write_plan_gif(info: ArtifactInfo) -> Path:
+    path = info.path.with_suffix(".gif")
+    with h5py.File(info.path, "r") as f:
+        save_gif(path, f["images"][()])
+    return path

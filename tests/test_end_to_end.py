@@ -40,7 +40,15 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
         str(d / "goal.png"),
     ]
     planned = htm(
-        "plan", *images, "--preset", "tiny", "--out", str(tmp_path / "strip.png"), "--json", store=store
+        "plan",
+        *images,
+        "--preset",
+        "tiny",
+        "--out",
+        str(tmp_path / "strip.png"),
+        "--gif",
+        "--json",
+        store=store,
     )
     assert planned.returncode == 0, planned.stderr
     plan = json.loads(planned.stdout)
@@ -48,6 +56,7 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
     strip = cv2.imread(plan["strip"])
     assert strip is not None and strip.shape[0] == 128 and strip.shape[1] >= 2 * 128
     assert (tmp_path / "strip.png").read_bytes() == Path(plan["strip"]).read_bytes()
+    assert Path(plan["gif"]).read_bytes()[:6] == b"GIF89a"
 
     replanned = json.loads(
         htm(
