@@ -48,6 +48,8 @@ class CvaeConfig:
     """Standard deviation of the Gaussian image likelihood."""
     kl_warmup: float = 0.3
     """Fraction of training over which the KL weight ramps from 0 to 1."""
+    free_bits: float = 0.5
+    """Nats per latent dimension (batch mean) that the KL term does not penalise, so z is not ignored."""
 
 
 @dataclass(frozen=True)
@@ -160,7 +162,7 @@ _PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
     "quick": {
         CollectConfig: {"n_contexts": 60, "n_trajectories": 20, "trajectory_length": 20},
         CvaeConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 8, "batches_per_epoch": 250},
-        CpcConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 8, "batches_per_epoch": 150},
+        CpcConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 6, "batches_per_epoch": 150},
         InverseConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 6, "batches_per_epoch": 200},
         HallucinateConfig: {"n_samples": 300},
     },

@@ -88,7 +88,7 @@ class CVAE(nn.Module):
     def losses(
         self, obs: torch.Tensor, context: torch.Tensor, sigma: float
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Per-image Gaussian negative log-likelihood (up to a constant) and KL(q || prior)."""
+        """Per-image Gaussian NLL (up to a constant) and KL(q || prior) per image and latent dimension."""
         h = self.context_encoder(context)
         q_mu, q_logvar = self.posterior(torch.cat([obs, context], dim=1)).chunk(2, dim=1)
         p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
@@ -96,7 +96,7 @@ class CVAE(nn.Module):
         z = q_mu + torch.randn_like(q_mu) * (0.5 * q_logvar).exp()
         recon = self.decoder(z, h, context)
         nll = ((recon - obs) ** 2).flatten(1).sum(1) / (2 * sigma**2)
-        kl = 0.5 * (p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu) ** 2) / p_logvar.exp() - 1).sum(1)
+        kl = 0.5 * (p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu) ** 2) / p_logvar.exp() - 1)
         return nll, kl
 
     @torch.no_grad()

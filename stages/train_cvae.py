@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import h5py
 import numpy as np
 import torch
@@ -17,8 +19,10 @@ from stages.training import train
 VERSION = 2
 
 
-def cvae_step(model: CVAE, frames: Frames, config: CvaeConfig, device: torch.device):  # noqa: ANN201
-    """One update's loss: Gaussian NLL plus a KL term whose weight ramps up over `kl_warmup`."""
+def cvae_step(
+    model: CVAE, frames: Frames, config: CvaeConfig, device: torch.device
+) -> Callable[[np.random.Generator, float], float]:
+    """One update's loss: Gaussian NLL plus a KL term (free bits per dimension) ramped up over `kl_warmup`."""
 
     def step(rng: np.random.Generator, fraction: float) -> float:
         c, j, t, _ = frames.sample_index(rng, config.batch_size, max_ahead=1)
@@ -26,7 +30,7 @@ def cvae_step(model: CVAE, frames: Frames, config: CvaeConfig, device: torch.dev
         context = float_images(frames.contexts[c], device)
         nll, kl = model.losses(obs, context, config.sigma)
         beta = min(1.0, fraction / config.kl_warmup) if config.kl_warmup > 0 else 1.0
-        loss = (nll + beta * kl).mean()
+        loss = nll.mean() + beta * kl.mean(0).clamp(min=config.free_bits).sum()
         loss.backward()
         return float(loss.detach())
 
@@ -45,7 +49,7 @@ def held_out_metrics(
     )
     nll, kl = model.losses(obs, context, config.sigma)
     mse = float(nll.mean()) * 2 * config.sigma**2 / obs[0].numel()
-    return {"recon_mse": round(mse, 6), "kl": round(float(kl.mean()), 4)}
+    return {"recon_mse": round(mse, 6), "kl": round(float(kl.sum(1).mean()), 4)}
 
 
 def train_cvae(
