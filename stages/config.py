@@ -70,8 +70,10 @@ class CpcConfig:
     """Anchor frames per context and update."""
     lr: float = 1e-3
     """Adam learning rate."""
+    min_k: int = 1
+    """Smallest step ahead of a positive (0 pairs a frame with itself and teaches no reachability)."""
     max_k: int = 2
-    """Positives are the frame k steps ahead in the same trajectory, k drawn from 1..max_k."""
+    """Positives are the frame k steps ahead in the same trajectory, k drawn from min_k..max_k."""
     negatives: int = 16
     """Extra negatives per context drawn from other frames of that context."""
     hallucinated_negatives: int = 16

@@ -37,9 +37,11 @@ class Frames:
         """Actions per trajectory."""
         return self.observations.shape[2] - 1
 
-    def sample_index(self, rng: np.random.Generator, n: int, max_ahead: int) -> tuple[np.ndarray, ...]:
-        """n random (context, trajectory, time, k), 1 <= k <= max_ahead, time + k within the trajectory."""
-        k = rng.integers(1, min(max_ahead, self.length) + 1, size=n)
+    def sample_index(
+        self, rng: np.random.Generator, n: int, max_ahead: int, min_ahead: int = 1
+    ) -> tuple[np.ndarray, ...]:
+        """n random (context, trajectory, time, k): min_ahead <= k <= max_ahead, time + k <= length."""
+        k = rng.integers(min_ahead, min(max_ahead, self.length) + 1, size=n)
         t = (rng.random(n) * (self.length - k + 1)).astype(np.int64)
         c = rng.integers(self.n_contexts, size=n)
         j = rng.integers(self.n_trajectories, size=n)

@@ -52,7 +52,7 @@ def contrastive_logits(
     H = config.hallucinated_negatives if bank is not None else 0
     c = rng.choice(frames.n_contexts, G, replace=frames.n_contexts < G)
     cc = np.repeat(c, P)
-    _, j, t, k = frames.sample_index(rng, G * P, config.max_k)
+    _, j, t, k = frames.sample_index(rng, G * P, config.max_k, config.min_k)
     _, jn, tn, _ = frames.sample_index(rng, G * M, 1)
     parts = [
         frames.observations[cc, j, t],
