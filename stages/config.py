@@ -32,7 +32,7 @@ class CollectConfig:
 class CvaeConfig:
     image_size: int = 64
     """Side in pixels of the images the networks see (the data is resized to it)."""
-    latent_dim: int = 8
+    latent_dim: int = 4
     """Size of the latent code z of p(o | c)."""
     channels: tuple[int, ...] = (32, 64, 128, 256)
     """Convolution widths, one stride-2 layer each."""
@@ -49,7 +49,7 @@ class CvaeConfig:
     kl_warmup: float = 0.3
     """Fraction of training over which the KL weight ramps from 0 to 1."""
     free_bits: float = 0.5
-    """Nats per latent dimension (batch mean) that the KL term does not penalise, so z is not ignored."""
+    """Nats per latent dimension (batch mean) the KL term leaves unpenalised during the warm-up."""
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,8 @@ class InverseConfig:
 class HallucinateConfig:
     n_samples: int = 300
     """Images hallucinated from the CVAE for the new context (the nodes of the graph)."""
+    oversample: float = 1.5
+    """Draw this many times n_samples and keep those the CVAE re-encodes best (1 keeps every sample)."""
 
 
 @dataclass(frozen=True)

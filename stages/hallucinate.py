@@ -12,15 +12,26 @@ from artifacts.store import ArtifactInfo, Store
 from stages.config import HallucinateConfig, as_params
 from stages.images import resize
 from stages.models import load_cvae
-from stages.nets import to_tensor, to_uint8
+from stages.nets import CVAE, to_tensor, to_uint8
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 
-VERSION = 1
+VERSION = 2
 
 
 def model_context(context_image: np.ndarray, image_size: int) -> np.ndarray:
     """The context image at the networks' resolution."""
     return resize(context_image, image_size)
+
+
+def draw_nodes(cvae: CVAE, context: torch.Tensor, config: HallucinateConfig, seed: int) -> torch.Tensor:
+    """n_samples images of p(o | c); with oversampling, the ones the CVAE itself explains best."""
+    generator = torch.Generator(device=context.device).manual_seed(seed)
+    drawn = max(config.n_samples, round(config.n_samples * config.oversample))
+    samples = cvae.sample(context, drawn, generator)
+    if drawn == config.n_samples:
+        return samples
+    keep = torch.argsort(cvae.reencoding_error(samples, context))[: config.n_samples]
+    return samples[keep.sort().values]
 
 
 def hallucinate(
@@ -45,9 +56,7 @@ def hallucinate(
     )
 
     def compute(work: Work) -> Writer:
-        generator = torch.Generator(device=device).manual_seed(seed)
-        samples = cvae.sample(to_tensor(context[None], device), config.n_samples, generator)
-        images = to_uint8(samples)
+        images = to_uint8(draw_nodes(cvae, to_tensor(context[None], device), config, seed))
         work.summary = {"n_samples": config.n_samples, "image_size": int(context.shape[0])}
 
         def write(f: h5py.File) -> None:

@@ -110,6 +110,18 @@ class CVAE(nn.Module):
         return self.decoder(z, h.expand(n, -1), context.expand(n, -1, -1, -1))
 
     @torch.no_grad()
+    def reencoding_error(self, images: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """Squared error of decode(mean of q(z | x, c)) against x, per image of one context (1, 3, H, W).
+
+        Images the model can explain are reproduced almost exactly; malformed samples are not.
+        """
+        n = len(images)
+        contexts = context.expand(n, -1, -1, -1)
+        h = self.context_encoder(context).expand(n, -1)
+        q_mu, _ = self.posterior(torch.cat([images, contexts], dim=1)).chunk(2, dim=1)
+        return ((self.decoder(q_mu, h, contexts) - images) ** 2).flatten(1).sum(1)
+
+    @torch.no_grad()
     def sample_batch(self, contexts: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
         """One image from p(o | c) per context image (B, 3, H, W)."""
         h = self.context_encoder(contexts)

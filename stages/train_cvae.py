@@ -22,15 +22,18 @@ VERSION = 2
 def cvae_step(
     model: CVAE, frames: Frames, config: CvaeConfig, device: torch.device
 ) -> Callable[[np.random.Generator, float], float]:
-    """One update's loss: Gaussian NLL plus a KL term (free bits per dimension) ramped up over `kl_warmup`."""
+    """One update's loss: Gaussian NLL plus KL; during `kl_warmup` the KL weight ramps up from 0 and
+    `free_bits` per dimension go unpenalised, so the decoder learns to use z before the prior pulls on it."""
 
     def step(rng: np.random.Generator, fraction: float) -> float:
         c, j, t, _ = frames.sample_index(rng, config.batch_size, max_ahead=1)
         obs = float_images(frames.observations[c, j, t], device)
         context = float_images(frames.contexts[c], device)
         nll, kl = model.losses(obs, context, config.sigma)
-        beta = min(1.0, fraction / config.kl_warmup) if config.kl_warmup > 0 else 1.0
-        loss = nll.mean() + beta * kl.mean(0).clamp(min=config.free_bits).sum()
+        warming = fraction < config.kl_warmup
+        beta = fraction / config.kl_warmup if warming else 1.0
+        free = config.free_bits if warming else 0.0
+        loss = nll.mean() + beta * kl.mean(0).clamp(min=free).sum()
         loss.backward()
         return float(loss.detach())
 
