@@ -96,8 +96,8 @@ class InverseConfig:
     """Updates per epoch."""
     batch_size: int = 64
     """Transitions per update."""
-    lr: float = 1e-3
-    """Adam learning rate."""
+    lr: float = 3e-4
+    """Adam learning rate (a faster rate leaves the network stuck at predicting no motion)."""
     max_k: int = 3
     """Targets lie 1..max_k steps ahead; the label is the summed displacement, clipped to the action range."""
 
@@ -167,7 +167,7 @@ _PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
         CollectConfig: {"n_contexts": 60, "n_trajectories": 20, "trajectory_length": 20},
         CvaeConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 8, "batches_per_epoch": 250},
         CpcConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 6, "batches_per_epoch": 150},
-        InverseConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 6, "batches_per_epoch": 200},
+        InverseConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 4, "batches_per_epoch": 200},
         HallucinateConfig: {"n_samples": 300},
     },
     "paper": {},
