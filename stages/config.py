@@ -98,7 +98,7 @@ class InverseConfig:
     """Transitions per update."""
     lr: float = 3e-4
     """Adam learning rate (a faster rate leaves the network stuck at predicting no motion)."""
-    max_k: int = 3
+    max_k: int = 8
     """Targets lie 1..max_k steps ahead; the label is the summed displacement, clipped to the action range."""
 
 
@@ -132,8 +132,8 @@ class ExecuteConfig:
     """Replan every r steps (0: the task's value, else the domain's default)."""
     threshold: float = 0.0
     """Success distance to the goal (0: the task's value, else the domain's default)."""
-    stall_steps: int = 10
-    """Replan at once when the observation has not changed for this many steps."""
+    stall_steps: int = 30
+    """Replan at once when the waypoint has not advanced for this many steps."""
 
 
 @dataclass(frozen=True)

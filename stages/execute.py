@@ -131,20 +131,20 @@ def run_episode(
 
     obs = resize(start_full, size)
     plan = replan(obs)
-    still = 0
+    stalled, last_target = 0, follower.target
     for step in range(limits.max_steps):
         if domain.distance(episode.states[-1], task.goal) <= limits.threshold:
             break
-        if step and (step % limits.replan_every == 0 or still >= limits.stall_steps):
-            plan, still = replan(obs), 0
+        if step and (step % limits.replan_every == 0 or stalled >= limits.stall_steps):
+            plan, stalled = replan(obs), 0
+            last_target = follower.target
         action = follower.act(obs, plan)
-        state = domain.step(action)
-        frame = domain.render()
-        still = still + 1 if np.array_equal(frame, episode.observations[-1]) else 0
+        stalled = 0 if follower.target > last_target else stalled + 1
+        last_target = follower.target
         episode.actions.append(action.astype(np.float32))
-        episode.states.append(state.copy())
-        episode.observations.append(frame)
-        obs = resize(frame, size)
+        episode.states.append(domain.step(action).copy())
+        episode.observations.append(domain.render())
+        obs = resize(episode.observations[-1], size)
     episode.final_distance = domain.distance(episode.states[-1], task.goal)
     episode.success = episode.final_distance <= limits.threshold
     return episode
