@@ -24,6 +24,7 @@ from htmcli.options import (
     StoreOpt,
 )
 from htmcli.planning import (
+    Lookahead,
     MaxSteps,
     Prune,
     ReplanEvery,
@@ -59,6 +60,7 @@ def evaluate_command(
     max_steps: MaxSteps = None,
     replan_every: ReplanEvery = None,
     threshold: Threshold = None,
+    lookahead: Lookahead = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -76,7 +78,16 @@ def evaluate_command(
         raise HtmError("--tasks must be at least 1")
     models = resolve_models(session, cvae, connectivity, inverse, task_list[0].domain)
     settings = planning_settings(
-        preset, seed, samples, weight, prune, slack, max_steps, replan_every, threshold
+        preset,
+        seed,
+        n_samples=samples,
+        weight=weight,
+        prune=prune,
+        prune_slack=slack,
+        max_steps=max_steps,
+        replan_every=replan_every,
+        threshold=threshold,
+        lookahead=lookahead,
     )
     session.emit(evaluate(session.store, task_list, models, settings, device(device_name), force))
 

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any, TypeVar
 
 import h5py
 import numpy as np
@@ -42,6 +43,7 @@ from stages.plan import plan_stage, prepare_graph, strip_path, write_plan_gif
 from stages.planning import WEIGHTS
 from stages.tasks import read_tasks
 
+C = TypeVar("C")
 ImagePath = Annotated[Path, typer.Option(help="A PNG or JPEG image.")]
 Samples = Annotated[int | None, typer.Option("--samples", help=field_help(HallucinateConfig, "n_samples"))]
 Weight = Annotated[str | None, typer.Option(help=field_help(GraphConfig, "weight"))]
@@ -50,6 +52,7 @@ Slack = Annotated[float | None, typer.Option("--slack", help=field_help(PlanConf
 MaxSteps = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "max_steps"))]
 ReplanEvery = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "replan_every"))]
 Threshold = Annotated[float | None, typer.Option(help=field_help(ExecuteConfig, "threshold"))]
+Lookahead = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "lookahead"))]
 
 
 def check_weight(weight: str | None) -> None:
@@ -57,27 +60,22 @@ def check_weight(weight: str | None) -> None:
         raise HtmError(f"unknown --weight {weight!r}; choose one of {', '.join(WEIGHTS)}")
 
 
-def planning_settings(
-    preset: str,
-    seed: int,
-    samples: int | None = None,
-    weight: str | None = None,
-    prune: bool | None = None,
-    slack: float | None = None,
-    max_steps: int | None = None,
-    replan_every: int | None = None,
-    threshold: float | None = None,
-) -> PlanningSettings:
-    check_weight(weight)
+def planning_settings(preset: str, seed: int, **overrides: Any) -> PlanningSettings:
+    """The preset's planning and execution settings; each override goes to the config that has the field."""
+    check_weight(overrides.get("weight"))
+    slack = overrides.get("prune_slack")
     if slack is not None and not 0 < slack <= 1:
         raise HtmError(f"--slack must lie in (0, 1], got {slack}")
+
+    def config(cls: type[C]) -> C:
+        names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        return preset_config(cls, preset, **{k: v for k, v in overrides.items() if k in names})
+
     return PlanningSettings(
-        hallucinate=preset_config(HallucinateConfig, preset, n_samples=samples),
-        graph=preset_config(GraphConfig, preset, weight=weight),
-        plan=preset_config(PlanConfig, preset, prune=prune, prune_slack=slack),
-        execute=preset_config(
-            ExecuteConfig, preset, max_steps=max_steps, replan_every=replan_every, threshold=threshold
-        ),
+        hallucinate=config(HallucinateConfig),
+        graph=config(GraphConfig),
+        plan=config(PlanConfig),
+        execute=config(ExecuteConfig),
         seed=seed,
     )
 
@@ -170,7 +168,9 @@ def plan_command(
         role: domain_image(p, role, cvae_info.domain)
         for role, p in (("context", context), ("start", start), ("goal", goal))
     }
-    settings = planning_settings(preset, seed, samples, weight, prune, slack)
+    settings = planning_settings(
+        preset, seed, n_samples=samples, weight=weight, prune=prune, prune_slack=slack
+    )
     dev = device(device_name)
     nodes, graph = prepare_graph(
         session.store,
@@ -216,6 +216,7 @@ def execute_command(
     max_steps: MaxSteps = None,
     replan_every: ReplanEvery = None,
     threshold: Threshold = None,
+    lookahead: Lookahead = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -231,7 +232,16 @@ def execute_command(
     tasks = read_tasks(task)
     models = resolve_models(session, cvae, connectivity, inverse, tasks[0].domain)
     settings = planning_settings(
-        preset, seed, samples, weight, prune, slack, max_steps, replan_every, threshold
+        preset,
+        seed,
+        n_samples=samples,
+        weight=weight,
+        prune=prune,
+        prune_slack=slack,
+        max_steps=max_steps,
+        replan_every=replan_every,
+        threshold=threshold,
+        lookahead=lookahead,
     )
     outcome = execute(session.store, tasks, models, settings, device(device_name), force)
     video, plan_png = media_paths(outcome.info, 0)

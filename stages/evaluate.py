@@ -22,7 +22,7 @@ from stages.execute import (
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 from stages.tasks import Task, held_out_task
 
-VERSION = 1
+VERSION = 2
 
 
 def test_tasks(domain_name: str, n_tasks: int) -> list[Task]:

@@ -23,7 +23,7 @@ from stages.plan_scores import SceneGeometry, score_plan
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 from stages.tasks import Task, render_task
 
-VERSION = 1
+VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -73,11 +73,20 @@ class Episode:
 
 
 class Follower:
-    """Chooses the waypoint and the action: the furthest plan image the energy model links the observation
-    to (never moving backwards along a plan), and the inverse model's action towards it."""
+    """Chooses the waypoint and the action. A waypoint counts as reached when the energy model links the
+    observation to it as strongly as the plan's own edges; the target is then the one after the furthest
+    reached among the current and the next `lookahead` (never moving backwards along a plan), and the
+    action is the inverse model's towards it."""
 
-    def __init__(self, planner: Planner, inverse: InverseModel, context: np.ndarray, device: torch.device):
-        self.planner, self.inverse, self.device = planner, inverse, device
+    def __init__(
+        self,
+        planner: Planner,
+        inverse: InverseModel,
+        context: np.ndarray,
+        device: torch.device,
+        lookahead: int,
+    ):
+        self.planner, self.inverse, self.device, self.lookahead = planner, inverse, device, lookahead
         self.context = to_tensor(context[None], device)
         self.target = 1
 
@@ -88,9 +97,10 @@ class Follower:
     def advance(self, obs: np.ndarray, plan: VisualPlan) -> int:
         z = self.planner.embed(obs[None])[0]
         log_p = self.planner.log_p_to_plan(z, plan)
-        linked = np.nonzero(log_p[self.target :] >= self.reach_threshold(plan))[0]
+        window = log_p[self.target : self.target + self.lookahead + 1]
+        linked = np.nonzero(window >= self.reach_threshold(plan))[0]
         if linked.size:
-            self.target += int(linked.max())
+            self.target = min(len(plan.nodes) - 1, self.target + int(linked.max()) + 1)
         return self.target
 
     @torch.no_grad()
@@ -117,7 +127,7 @@ def run_episode(
     context_full, start_full, goal_full = render_task(domain, task)
     context, goal = resize(context_full, size), resize(goal_full, size)
     geometry = geometry_for(domain, size)
-    follower = Follower(planner, inverse, context, device)
+    follower = Follower(planner, inverse, context, device, config.lookahead)
     episode = Episode(
         [start_full], [task.start.copy()], blocked=domain.is_blocked(task.context, task.start, task.goal)
     )

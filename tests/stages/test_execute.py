@@ -40,19 +40,31 @@ def row(linked: list[int], length: int = 6) -> np.ndarray:
     return values
 
 
-def test_waypoint_advances_to_the_furthest_linked_image_and_never_back() -> None:
+def test_waypoint_advances_past_the_furthest_reached_image_and_never_back() -> None:
     plan = plan_of(6, threshold=np.log(0.1))
     planner = ScriptedPlanner([row([1]), row([1, 2, 3]), row([1]), row([]), row([5])])
     inverse = InverseModel(8, (4,), 2, 0.05)
-    follower = Follower(planner, inverse, np.zeros((8, 8, 3), np.uint8), CPU)  # type: ignore[arg-type]
+    follower = Follower(planner, inverse, np.zeros((8, 8, 3), np.uint8), CPU, lookahead=5)  # type: ignore[arg-type]
     obs = np.zeros((8, 8, 3), np.uint8)
     targets = [follower.advance(obs, plan) for _ in range(5)]
-    assert targets == [1, 3, 3, 3, 5]
+    assert targets == [2, 4, 4, 4, 5]
+
+
+def test_lookahead_bounds_the_skip() -> None:
+    plan = plan_of(6, threshold=np.log(0.1))
+    planner = ScriptedPlanner([row([1, 2, 3, 4, 5]), row([5])])
+    follower = Follower(
+        planner, InverseModel(8, (4,), 2, 0.05), np.zeros((8, 8, 3), np.uint8), CPU, lookahead=1
+    )  # type: ignore[arg-type]
+    obs = np.zeros((8, 8, 3), np.uint8)
+    assert [follower.advance(obs, plan) for _ in range(2)] == [3, 3]
 
 
 def test_unpruned_plan_uses_an_above_uniform_link_threshold() -> None:
     planner = ScriptedPlanner([], size=100)
-    follower = Follower(planner, InverseModel(8, (4,), 2, 0.05), np.zeros((8, 8, 3), np.uint8), CPU)  # type: ignore[arg-type]
+    follower = Follower(
+        planner, InverseModel(8, (4,), 2, 0.05), np.zeros((8, 8, 3), np.uint8), CPU, lookahead=2
+    )  # type: ignore[arg-type]
     assert follower.reach_threshold(plan_of(3, -np.inf)) == np.log(1 / 100)
 
 
