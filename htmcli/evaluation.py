@@ -27,6 +27,7 @@ from htmcli.planning import (
     Lookahead,
     MaxSteps,
     Prune,
+    ReachMargin,
     ReplanEvery,
     Samples,
     Slack,
@@ -61,6 +62,7 @@ def evaluate_command(
     replan_every: ReplanEvery = None,
     threshold: Threshold = None,
     lookahead: Lookahead = None,
+    reach_margin: ReachMargin = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -88,6 +90,7 @@ def evaluate_command(
         replan_every=replan_every,
         threshold=threshold,
         lookahead=lookahead,
+        reach_margin=reach_margin,
     )
     session.emit(evaluate(session.store, task_list, models, settings, device(device_name), force))
 

@@ -53,6 +53,7 @@ MaxSteps = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "ma
 ReplanEvery = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "replan_every"))]
 Threshold = Annotated[float | None, typer.Option(help=field_help(ExecuteConfig, "threshold"))]
 Lookahead = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "lookahead"))]
+ReachMargin = Annotated[float | None, typer.Option(help=field_help(ExecuteConfig, "reach_margin"))]
 
 
 def check_weight(weight: str | None) -> None:
@@ -217,6 +218,7 @@ def execute_command(
     replan_every: ReplanEvery = None,
     threshold: Threshold = None,
     lookahead: Lookahead = None,
+    reach_margin: ReachMargin = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -242,6 +244,7 @@ def execute_command(
         replan_every=replan_every,
         threshold=threshold,
         lookahead=lookahead,
+        reach_margin=reach_margin,
     )
     outcome = execute(session.store, tasks, models, settings, device(device_name), force)
     video, plan_png = media_paths(outcome.info, 0)

@@ -132,6 +132,8 @@ class ExecuteConfig:
     """Replan every r steps (0: the task's value, else the domain's default)."""
     threshold: float = 0.0
     """Success distance to the goal (0: the task's value, else the domain's default)."""
+    reach_margin: float = 0.0
+    """Log-probability above the plan's edge threshold at which a waypoint counts as reached."""
     lookahead: int = 0
     """Waypoints past the current one that the controller may skip to when they look reachable."""
     stall_steps: int = 30

@@ -84,15 +84,18 @@ class Follower:
         inverse: InverseModel,
         context: np.ndarray,
         device: torch.device,
-        lookahead: int,
+        lookahead: int = 0,
+        margin: float = 0.0,
     ):
-        self.planner, self.inverse, self.device, self.lookahead = planner, inverse, device, lookahead
+        self.planner, self.inverse, self.device = planner, inverse, device
+        self.lookahead, self.margin = lookahead, margin
         self.context = to_tensor(context[None], device)
         self.target = 1
 
     def reach_threshold(self, plan: VisualPlan) -> float:
         """log p above which the observation counts as linked to a plan image (the plan's edge threshold)."""
-        return plan.threshold if np.isfinite(plan.threshold) else float(np.log(1.0 / self.planner.size))
+        base = plan.threshold if np.isfinite(plan.threshold) else float(np.log(1.0 / self.planner.size))
+        return base + self.margin
 
     def advance(self, obs: np.ndarray, plan: VisualPlan) -> int:
         z = self.planner.embed(obs[None])[0]
@@ -127,7 +130,7 @@ def run_episode(
     context_full, start_full, goal_full = render_task(domain, task)
     context, goal = resize(context_full, size), resize(goal_full, size)
     geometry = geometry_for(domain, size)
-    follower = Follower(planner, inverse, context, device, config.lookahead)
+    follower = Follower(planner, inverse, context, device, config.lookahead, config.reach_margin)
     episode = Episode(
         [start_full], [task.start.copy()], blocked=domain.is_blocked(task.context, task.start, task.goal)
     )
