@@ -172,7 +172,7 @@ _PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
         CvaeConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 8, "batches_per_epoch": 250},
         CpcConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 6, "batches_per_epoch": 150},
         InverseConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 4, "batches_per_epoch": 200},
-        HallucinateConfig: {"n_samples": 300},
+        HallucinateConfig: {"n_samples": 1000},
     },
     "paper": {},
 }
