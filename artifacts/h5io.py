@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import h5py
 import numpy as np
-import torch
 
 from artifacts.errors import HtmError
+
+if TYPE_CHECKING:
+    import torch
 
 
 def write_images(group: h5py.Group, name: str, images: np.ndarray) -> None:
@@ -47,6 +49,8 @@ def write_module(group: h5py.Group, module: torch.nn.Module, hparams: dict[str, 
 
 
 def read_module(group: h5py.Group) -> tuple[dict[str, Any], dict[str, torch.Tensor]]:
+    import torch
+
     hparams = read_json_attr(group, "hparams")
     if hparams is None:
         raise HtmError(f"{group.file.filename} holds no network in {group.name}; it is damaged, recompute it")

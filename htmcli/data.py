@@ -10,7 +10,6 @@ import typer
 from artifacts.errors import HtmError
 from htmcli.options import DomainOpt, ForceOpt, JsonOpt, PresetOpt, QuietOpt, SeedOpt, StoreOpt
 from htmcli.session import Session
-from stages.collect import collect
 from stages.config import CollectConfig, field_help, preset_config
 from stages.domains import make_domain
 from stages.tasks import SPLITS, held_out_task, write_task_dir
@@ -36,6 +35,8 @@ def collect_command(
     config = preset_config(
         CollectConfig, preset, n_contexts=contexts, n_trajectories=trajectories, trajectory_length=length
     )
+    from stages.collect import collect
+
     session.emit(collect(session.store, _checked_domain(domain), config, seed, force))
 
 

@@ -39,9 +39,8 @@ from htmcli.planning import (
 from htmcli.session import Session, device
 from stages import progress
 from stages.config import EvaluateConfig, field_help, preset_config
-from stages.evaluate import evaluate, test_tasks
-from stages.pipeline import run_pipeline
-from stages.tasks import read_tasks
+from stages.pipeline import Pipeline, cached_run, run_pipeline
+from stages.tasks import held_out_tasks, read_tasks
 
 TaskFile = Annotated[Path | None, typer.Option(help="Run these tasks instead of the held-out test tasks.")]
 Tasks = Annotated[int | None, typer.Option("--tasks", help=field_help(EvaluateConfig, "n_tasks"))]
@@ -75,7 +74,7 @@ def evaluate_command(
     and plan fidelity, feasibility and completeness. Reads the three models; writes an `evaluation`."""
     session = Session.open(store, json_out, quiet)
     config = preset_config(EvaluateConfig, preset, n_tasks=tasks)
-    task_list = read_tasks(task_file) if task_file else test_tasks(domain, config.n_tasks)
+    task_list = read_tasks(task_file) if task_file else held_out_tasks(domain, config.n_tasks)
     if not task_list:
         raise HtmError("--tasks must be at least 1")
     models = resolve_models(session, cvae, connectivity, inverse, task_list[0].domain)
@@ -92,6 +91,8 @@ def evaluate_command(
         lookahead=lookahead,
         reach_margin=reach_margin,
     )
+    from stages.evaluate import evaluate
+
     session.emit(evaluate(session.store, task_list, models, settings, device(device_name), force))
 
 
@@ -110,7 +111,12 @@ def run_command(
     tasks), reusing cached artifacts. Prints the evaluation; `--json` adds every stage's result."""
     session = Session.open(store, json_out, quiet)
     started = time.perf_counter()
-    outcomes = run_pipeline(session.store, domain, preset, seed, device(device_name), force, tasks)
+    pipeline = Pipeline.of(domain, preset, seed, tasks)
+    outcomes = None if force else cached_run(session.store, pipeline)
+    if outcomes is None:
+        outcomes = run_pipeline(session.store, pipeline, device(device_name), force)
+    else:
+        progress.log("run: every stage is cached")
     evaluation = outcomes["evaluate"]
     payload = {
         **evaluation.as_json(),

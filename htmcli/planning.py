@@ -26,7 +26,6 @@ from htmcli.options import (
     StoreOpt,
 )
 from htmcli.session import Session, device
-from stages.build_graph import build_graph
 from stages.config import (
     ExecuteConfig,
     GraphConfig,
@@ -36,11 +35,9 @@ from stages.config import (
     preset_config,
 )
 from stages.domains import make_domain
-from stages.execute import Models, PlanningSettings, execute, media_paths
-from stages.hallucinate import hallucinate
 from stages.images import contact_sheet, load_image, save_png
-from stages.plan import plan_stage, prepare_graph, strip_path, write_plan_gif
 from stages.planning import WEIGHTS
+from stages.specs import Models, PlanningSettings
 from stages.tasks import read_tasks
 
 C = TypeVar("C")
@@ -106,6 +103,8 @@ def hallucinate_command(
     cvae_info = session.resolve(cvae, "cvae")
     image = domain_image(context, "context", cvae_info.domain)
     config = preset_config(HallucinateConfig, preset, n_samples=samples)
+    from stages.hallucinate import hallucinate
+
     outcome = hallucinate(session.store, cvae_info, image, config, seed, device(device_name), force)
     sheet = outcome.info.path.with_suffix(".png")
     with h5py.File(outcome.info.path, "r") as f:
@@ -134,6 +133,8 @@ def build_graph_command(
     nodes_info = session.resolve(nodes, "nodes")
     model = session.resolve(connectivity, "connectivity", nodes_info.domain)
     config = preset_config(GraphConfig, preset, weight=weight)
+    from stages.build_graph import build_graph
+
     session.emit(build_graph(session.store, nodes_info, model, config, device(device_name), force))
 
 
@@ -173,6 +174,8 @@ def plan_command(
         preset, seed, n_samples=samples, weight=weight, prune=prune, prune_slack=slack
     )
     dev = device(device_name)
+    from stages.plan import plan_stage, prepare_graph, strip_path, write_plan_gif
+
     nodes, graph = prepare_graph(
         session.store,
         cvae_info,
@@ -246,6 +249,8 @@ def execute_command(
         lookahead=lookahead,
         reach_margin=reach_margin,
     )
+    from stages.execute import execute, media_paths
+
     outcome = execute(session.store, tasks, models, settings, device(device_name), force)
     video, plan_png = media_paths(outcome.info, 0)
     session.emit(outcome, video=video, plan_strip=plan_png)

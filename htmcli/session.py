@@ -5,15 +5,15 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
-
-import torch
+from typing import TYPE_CHECKING, Any
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store, default_store_root
 from stages import progress
 from stages.runner import StageOutcome
-from stages.training import choose_device
+
+if TYPE_CHECKING:
+    import torch
 
 DEVICES = ("auto", "cpu", "cuda")
 
@@ -61,4 +61,6 @@ def _plain(value: Any) -> Any:
 def device(name: str) -> torch.device:
     if name not in DEVICES:
         raise HtmError(f"unknown device {name!r}; choose one of {', '.join(DEVICES)}")
+    from stages.training import choose_device
+
     return choose_device(name)

@@ -19,9 +19,6 @@ from htmcli.options import (
 )
 from htmcli.session import Session, device
 from stages.config import CpcConfig, CvaeConfig, InverseConfig, field_help, preset_config
-from stages.train_cpc import train_cpc
-from stages.train_cvae import train_cvae
-from stages.train_inverse import train_inverse
 
 
 def _help(cls: type, name: str) -> object:
@@ -56,6 +53,8 @@ def train_cvae_command(
         latent_dim=latent_dim,
         sigma=sigma,
     )
+    from stages.train_cvae import train_cvae
+
     session.emit(train_cvae(session.store, data, config, seed, device(device_name), force))
 
 
@@ -91,6 +90,8 @@ def train_cpc_command(
         hallucinated_negatives=hallucinated_negatives,
         init_from_cvae=init_from_cvae,
     )
+    from stages.train_cpc import train_cpc
+
     session.emit(train_cpc(session.store, data, cvae_info, config, seed, device(device_name), force))
 
 
@@ -114,4 +115,6 @@ def train_inverse_command(
     config = preset_config(
         InverseConfig, preset, epochs=epochs, batches_per_epoch=batches_per_epoch, max_k=max_k
     )
+    from stages.train_inverse import train_inverse
+
     session.emit(train_inverse(session.store, data, config, seed, device(device_name), force))

@@ -12,13 +12,12 @@ import numpy as np
 from artifacts.h5io import write_array, write_images, write_json_attr
 from artifacts.store import Store
 from stages import progress
-from stages.config import CollectConfig, as_params
+from stages.config import CollectConfig
 from stages.domains import make_domain
 from stages.domains.base import Domain
-from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.seeds import context_rng
-
-VERSION = 1
+from stages.specs import collect_spec
 
 
 @dataclass
@@ -67,8 +66,7 @@ def _load_context(path: Path) -> ContextData:
 def collect(
     store: Store, domain_name: str, config: CollectConfig, seed: int, force: bool = False
 ) -> StageOutcome:
-    params = {"domain": domain_name, "seed": seed, **as_params(config)}
-    spec = StageSpec("collect", "dataset", VERSION, params, domain=domain_name)
+    spec = collect_spec(domain_name, config, seed)
 
     def compute(work: Work) -> Writer:
         domain = make_domain(domain_name)

@@ -9,27 +9,10 @@ import torch
 from artifacts.h5io import write_array, write_json_attr
 from artifacts.store import Store
 from stages.domains import make_domain
-from stages.execute import (
-    Episode,
-    Models,
-    PlanningSettings,
-    aggregate,
-    run_tasks,
-    tasks_digest,
-    write_episode,
-    write_media,
-)
-from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
-from stages.tasks import Task, held_out_task
-
-VERSION = 2
-
-
-def test_tasks(domain_name: str, n_tasks: int) -> list[Task]:
-    domain = make_domain(domain_name)
-    tasks = [held_out_task(domain, "test", i) for i in range(n_tasks)]
-    domain.close()
-    return tasks
+from stages.execute import Episode, aggregate, run_tasks, write_episode, write_media
+from stages.runner import StageOutcome, Work, Writer, run_stage
+from stages.specs import Models, PlanningSettings, evaluate_spec
+from stages.tasks import Task, tasks_digest
 
 
 def evaluate(
@@ -40,15 +23,7 @@ def evaluate(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
-    spec = StageSpec(
-        "evaluate",
-        "evaluation",
-        VERSION,
-        settings.as_params(),
-        models.as_inputs(),
-        tasks[0].domain,
-        extra_keys={"tasks": tasks_digest(tasks)},
-    )
+    spec = evaluate_spec(tasks[0].domain, tasks_digest(tasks), models, settings)
 
     episodes: list[Episode] = []
 

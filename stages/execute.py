@@ -9,10 +9,9 @@ import numpy as np
 import torch
 
 from artifacts.h5io import write_array, write_images
-from artifacts.keys import array_digest, canonical_json
 from artifacts.store import ArtifactInfo, Store
 from stages import progress
-from stages.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig, as_params
+from stages.config import ExecuteConfig
 from stages.domains import make_domain
 from stages.domains.base import Domain
 from stages.images import display_size, resize, save_png, save_video, strip
@@ -20,10 +19,9 @@ from stages.models import load_inverse
 from stages.nets import InverseModel, to_tensor
 from stages.plan import Planner, VisualPlan, make_planner, prepare_graph
 from stages.plan_scores import SceneGeometry, score_plan
-from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
-from stages.tasks import Task, render_task
-
-VERSION = 2
+from stages.runner import StageOutcome, Work, Writer, run_stage
+from stages.specs import Models, PlanningSettings, execute_spec
+from stages.tasks import Task, render_task, tasks_digest
 
 
 @dataclass(frozen=True)
@@ -163,34 +161,6 @@ def run_episode(
     return episode
 
 
-@dataclass(frozen=True)
-class Models:
-    cvae: ArtifactInfo
-    connectivity: ArtifactInfo
-    inverse: ArtifactInfo
-
-    def as_inputs(self) -> dict[str, ArtifactInfo]:
-        return {"cvae": self.cvae, "connectivity": self.connectivity, "inverse": self.inverse}
-
-
-@dataclass(frozen=True)
-class PlanningSettings:
-    hallucinate: HallucinateConfig
-    graph: GraphConfig
-    plan: PlanConfig
-    execute: ExecuteConfig
-    seed: int
-
-    def as_params(self) -> dict[str, object]:
-        return {
-            "hallucinate": as_params(self.hallucinate),
-            "graph": as_params(self.graph),
-            "plan": as_params(self.plan),
-            "execute": as_params(self.execute),
-            "seed": self.seed,
-        }
-
-
 def run_tasks(
     store: Store, tasks: list[Task], models: Models, settings: PlanningSettings, device: torch.device
 ) -> list[Episode]:
@@ -219,13 +189,6 @@ def run_tasks(
     for domain in domains.values():
         domain.close()
     return episodes
-
-
-def tasks_digest(tasks: list[Task]) -> str:
-    domains = {t.domain: make_domain(t.domain) for t in tasks}
-    return array_digest(
-        np.frombuffer(canonical_json([t.to_json(domains[t.domain]) for t in tasks]).encode(), np.uint8)
-    )
 
 
 def aggregate(episodes: list[Episode]) -> dict[str, float]:
@@ -264,15 +227,7 @@ def execute(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
-    spec = StageSpec(
-        "execute",
-        "execution",
-        VERSION,
-        settings.as_params(),
-        models.as_inputs(),
-        tasks[0].domain,
-        extra_keys={"tasks": tasks_digest(tasks)},
-    )
+    spec = execute_spec(tasks[0].domain, tasks_digest(tasks), models, settings)
     episodes: list[Episode] = []
 
     def compute(work: Work) -> Writer:

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import torch
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from artifacts.errors import HtmError
-from artifacts.store import Store
-from stages.collect import collect
+from artifacts.store import ArtifactInfo, Store
 from stages.config import (
     CollectConfig,
     CpcConfig,
@@ -20,42 +20,105 @@ from stages.config import (
     preset_config,
 )
 from stages.domains import domain_names
-from stages.evaluate import evaluate, test_tasks
-from stages.execute import Models, PlanningSettings
 from stages.runner import StageOutcome
-from stages.train_cpc import train_cpc
-from stages.train_cvae import train_cvae
-from stages.train_inverse import train_inverse
+from stages.specs import (
+    Models,
+    PlanningSettings,
+    collect_spec,
+    cpc_spec,
+    cvae_spec,
+    evaluate_spec,
+    inverse_spec,
+)
+from stages.tasks import held_out_tasks, tasks_digest
+
+if TYPE_CHECKING:
+    import torch
+
+
+@dataclass(frozen=True)
+class Pipeline:
+    """One preset's configuration of every stage."""
+
+    domain: str
+    seed: int
+    collect: CollectConfig
+    cvae: CvaeConfig
+    cpc: CpcConfig
+    inverse: InverseConfig
+    settings: PlanningSettings
+    n_tasks: int
+
+    @classmethod
+    def of(cls, domain: str, preset: str, seed: int, n_tasks: int | None) -> Pipeline:
+        if domain not in domain_names():
+            raise HtmError(f"unknown domain {domain!r}; known: {', '.join(domain_names())}")
+        settings = PlanningSettings(
+            hallucinate=preset_config(HallucinateConfig, preset),
+            graph=preset_config(GraphConfig, preset),
+            plan=preset_config(PlanConfig, preset),
+            execute=preset_config(ExecuteConfig, preset),
+            seed=seed,
+        )
+        return cls(
+            domain,
+            seed,
+            preset_config(CollectConfig, preset),
+            preset_config(CvaeConfig, preset),
+            preset_config(CpcConfig, preset),
+            preset_config(InverseConfig, preset),
+            settings,
+            preset_config(EvaluateConfig, preset, n_tasks=n_tasks).n_tasks,
+        )
+
+
+def cached_run(store: Store, pipeline: Pipeline) -> dict[str, StageOutcome] | None:
+    """Every stage's artifact when all of them exist already (no network is loaded), else None."""
+    found: dict[str, ArtifactInfo] = {}
+
+    def find(name: str, spec_key: str, kind: str) -> ArtifactInfo | None:
+        info = store.find(kind, spec_key)
+        if info is not None:
+            found[name] = info
+        return info
+
+    if not (
+        dataset := find(
+            "collect", collect_spec(pipeline.domain, pipeline.collect, pipeline.seed).key, "dataset"
+        )
+    ):
+        return None
+    cvae = find("train-cvae", cvae_spec(dataset, pipeline.cvae, pipeline.seed).key, "cvae")
+    inverse = find("train-inverse", inverse_spec(dataset, pipeline.inverse, pipeline.seed).key, "inverse")
+    if cvae is None or inverse is None:
+        return None
+    if not (
+        cpc := find("train-cpc", cpc_spec(dataset, cvae, pipeline.cpc, pipeline.seed).key, "connectivity")
+    ):
+        return None
+    digest = tasks_digest(held_out_tasks(pipeline.domain, pipeline.n_tasks))
+    spec = evaluate_spec(pipeline.domain, digest, Models(cvae, cpc, inverse), pipeline.settings)
+    if not find("evaluate", spec.key, "evaluation"):
+        return None
+    return {name: StageOutcome(info, cached=True, resumed=False, seconds=0.0) for name, info in found.items()}
 
 
 def run_pipeline(
-    store: Store,
-    domain: str,
-    preset: str,
-    seed: int,
-    device: torch.device,
-    force: bool = False,
-    n_tasks: int | None = None,
+    store: Store, pipeline: Pipeline, device: torch.device, force: bool = False
 ) -> dict[str, StageOutcome]:
-    if domain not in domain_names():
-        raise HtmError(f"unknown domain {domain!r}; known: {', '.join(domain_names())}")
-    out: dict[str, StageOutcome] = {}
-    out["collect"] = collect(store, domain, preset_config(CollectConfig, preset), seed, force)
+    from stages.collect import collect
+    from stages.evaluate import evaluate
+    from stages.train_cpc import train_cpc
+    from stages.train_cvae import train_cvae
+    from stages.train_inverse import train_inverse
+
+    p = pipeline
+    out: dict[str, StageOutcome] = {"collect": collect(store, p.domain, p.collect, p.seed, force)}
     dataset = out["collect"].info
-    out["train-cvae"] = train_cvae(store, dataset, preset_config(CvaeConfig, preset), seed, device, force)
-    cvae = out["train-cvae"].info
-    out["train-cpc"] = train_cpc(store, dataset, cvae, preset_config(CpcConfig, preset), seed, device, force)
-    out["train-inverse"] = train_inverse(
-        store, dataset, preset_config(InverseConfig, preset), seed, device, force
-    )
-    settings = PlanningSettings(
-        hallucinate=preset_config(HallucinateConfig, preset),
-        graph=preset_config(GraphConfig, preset),
-        plan=preset_config(PlanConfig, preset),
-        execute=preset_config(ExecuteConfig, preset),
-        seed=seed,
-    )
-    models = Models(cvae, out["train-cpc"].info, out["train-inverse"].info)
-    tasks = test_tasks(domain, preset_config(EvaluateConfig, preset, n_tasks=n_tasks).n_tasks)
-    out["evaluate"] = evaluate(store, tasks, models, settings, device, force)
-    return out
+    out["train-cvae"] = train_cvae(store, dataset, p.cvae, p.seed, device, force)
+    out["train-cpc"] = train_cpc(store, dataset, out["train-cvae"].info, p.cpc, p.seed, device, force)
+    out["train-inverse"] = train_inverse(store, dataset, p.inverse, p.seed, device, force)
+    models = Models(out["train-cvae"].info, out["train-cpc"].info, out["train-inverse"].info)
+    tasks = held_out_tasks(p.domain, p.n_tasks)
+    out["evaluate"] = evaluate(store, tasks, models, p.settings, device, force)
+    return {name: out[name] for name in ("collect", "train-cvae", "train-cpc", "train-inverse", "evaluate")}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -10,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from artifacts.errors import HtmError
+from artifacts.keys import canonical_json
 from stages.domains import make_domain
 from stages.domains.base import Domain
 from stages.images import save_png
@@ -142,3 +144,18 @@ def write_task_dir(out: Path, task: Task, domain: Domain) -> Path:
     task_file = out / "task.json"
     task_file.write_text(json.dumps(task.to_json(domain), indent=2) + "\n")
     return task_file
+
+
+def tasks_digest(tasks: list[Task]) -> str:
+    """Content hash of a task list, part of the cache key of whatever runs it."""
+    domains = {t.domain: make_domain(t.domain) for t in tasks}
+    text = canonical_json([t.to_json(domains[t.domain]) for t in tasks])
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def held_out_tasks(domain_name: str, n_tasks: int) -> list[Task]:
+    """The first `n_tasks` held-out test tasks of a domain."""
+    domain = make_domain(domain_name)
+    tasks = [held_out_task(domain, "test", i) for i in range(n_tasks)]
+    domain.close()
+    return tasks

@@ -13,14 +13,13 @@ from artifacts.errors import HtmError
 from artifacts.h5io import write_array, write_module
 from artifacts.store import ArtifactInfo, Store
 from stages import progress
-from stages.config import CpcConfig, as_params
+from stages.config import CpcConfig
 from stages.data import Frames, float_images, load_frames
 from stages.models import load_cvae
 from stages.nets import CVAE, Connectivity
-from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+from stages.runner import StageOutcome, Work, Writer, run_stage
+from stages.specs import cpc_spec
 from stages.training import train
-
-VERSION = 1
 
 
 @torch.no_grad()
@@ -107,14 +106,7 @@ def train_cpc(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
-    spec = StageSpec(
-        "train-cpc",
-        "connectivity",
-        VERSION,
-        {**as_params(config), "seed": seed},
-        {"dataset": dataset, "cvae": cvae_info},
-        dataset.domain,
-    )
+    spec = cpc_spec(dataset, cvae_info, config, seed)
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size)

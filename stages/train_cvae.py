@@ -10,13 +10,12 @@ import torch
 
 from artifacts.h5io import write_array, write_module
 from artifacts.store import ArtifactInfo, Store
-from stages.config import CvaeConfig, as_params
+from stages.config import CvaeConfig
 from stages.data import Frames, float_images, load_frames
 from stages.nets import CVAE
-from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+from stages.runner import StageOutcome, Work, Writer, run_stage
+from stages.specs import cvae_spec
 from stages.training import train
-
-VERSION = 2
 
 
 def cvae_step(
@@ -63,14 +62,7 @@ def train_cvae(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
-    spec = StageSpec(
-        "train-cvae",
-        "cvae",
-        VERSION,
-        {**as_params(config), "seed": seed},
-        {"dataset": dataset},
-        dataset.domain,
-    )
+    spec = cvae_spec(dataset, config, seed)
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size)

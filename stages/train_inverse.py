@@ -10,13 +10,12 @@ import torch
 
 from artifacts.h5io import write_array, write_module
 from artifacts.store import ArtifactInfo, Store
-from stages.config import InverseConfig, as_params
+from stages.config import InverseConfig
 from stages.data import Frames, float_images, load_frames
 from stages.nets import InverseModel
-from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+from stages.runner import StageOutcome, Work, Writer, run_stage
+from stages.specs import inverse_spec
 from stages.training import train
-
-VERSION = 1
 
 
 def inverse_batch(
@@ -71,14 +70,7 @@ def train_inverse(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
-    spec = StageSpec(
-        "train-inverse",
-        "inverse",
-        VERSION,
-        {**as_params(config), "seed": seed},
-        {"dataset": dataset},
-        dataset.domain,
-    )
+    spec = inverse_spec(dataset, config, seed)
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size)

@@ -7,9 +7,10 @@ import torch
 from stages.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
 from stages.domains import make_domain
 from stages.domains.wall import INFLATED_HALF
-from stages.execute import Follower, Models, PlanningSettings, run_episode, run_tasks
+from stages.execute import Follower, run_episode, run_tasks
 from stages.nets import InverseModel
 from stages.plan import VisualPlan, make_planner, prepare_graph
+from stages.specs import Models, PlanningSettings
 from stages.tasks import held_out_task, render_task
 
 CPU = torch.device("cpu")

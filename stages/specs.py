@@ -1,0 +1,110 @@
+"""The identity of the artifacts that `htm run` chains, computable without loading any network.
+
+Each stage's module computes its artifact from the spec built here, and `htm run` uses the same specs to
+answer a fully cached pipeline at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from artifacts.store import ArtifactInfo
+from stages.config import (
+    CollectConfig,
+    CpcConfig,
+    CvaeConfig,
+    ExecuteConfig,
+    GraphConfig,
+    HallucinateConfig,
+    InverseConfig,
+    PlanConfig,
+    as_params,
+)
+from stages.runner import StageSpec
+
+COLLECT_VERSION = 1
+CVAE_VERSION = 2
+CPC_VERSION = 1
+INVERSE_VERSION = 1
+EXECUTE_VERSION = 2
+EVALUATE_VERSION = 2
+
+
+@dataclass(frozen=True)
+class Models:
+    cvae: ArtifactInfo
+    connectivity: ArtifactInfo
+    inverse: ArtifactInfo
+
+    def as_inputs(self) -> dict[str, ArtifactInfo]:
+        return {"cvae": self.cvae, "connectivity": self.connectivity, "inverse": self.inverse}
+
+
+@dataclass(frozen=True)
+class PlanningSettings:
+    hallucinate: HallucinateConfig
+    graph: GraphConfig
+    plan: PlanConfig
+    execute: ExecuteConfig
+    seed: int
+
+    def as_params(self) -> dict[str, Any]:
+        return {
+            "hallucinate": as_params(self.hallucinate),
+            "graph": as_params(self.graph),
+            "plan": as_params(self.plan),
+            "execute": as_params(self.execute),
+            "seed": self.seed,
+        }
+
+
+def collect_spec(domain: str, config: CollectConfig, seed: int) -> StageSpec:
+    params = {"domain": domain, "seed": seed, **as_params(config)}
+    return StageSpec("collect", "dataset", COLLECT_VERSION, params, domain=domain)
+
+
+def cvae_spec(dataset: ArtifactInfo, config: CvaeConfig, seed: int) -> StageSpec:
+    params = {**as_params(config), "seed": seed}
+    return StageSpec("train-cvae", "cvae", CVAE_VERSION, params, {"dataset": dataset}, dataset.domain)
+
+
+def cpc_spec(dataset: ArtifactInfo, cvae: ArtifactInfo, config: CpcConfig, seed: int) -> StageSpec:
+    params = {**as_params(config), "seed": seed}
+    inputs = {"dataset": dataset, "cvae": cvae}
+    return StageSpec("train-cpc", "connectivity", CPC_VERSION, params, inputs, dataset.domain)
+
+
+def inverse_spec(dataset: ArtifactInfo, config: InverseConfig, seed: int) -> StageSpec:
+    params = {**as_params(config), "seed": seed}
+    return StageSpec(
+        "train-inverse", "inverse", INVERSE_VERSION, params, {"dataset": dataset}, dataset.domain
+    )
+
+
+def tasks_spec(
+    stage: str,
+    kind: str,
+    version: int,
+    domain: str,
+    tasks_digest: str,
+    models: Models,
+    settings: PlanningSettings,
+) -> StageSpec:
+    return StageSpec(
+        stage,
+        kind,
+        version,
+        settings.as_params(),
+        models.as_inputs(),
+        domain,
+        extra_keys={"tasks": tasks_digest},
+    )
+
+
+def evaluate_spec(domain: str, tasks_digest: str, models: Models, settings: PlanningSettings) -> StageSpec:
+    return tasks_spec("evaluate", "evaluation", EVALUATE_VERSION, domain, tasks_digest, models, settings)
+
+
+def execute_spec(domain: str, tasks_digest: str, models: Models, settings: PlanningSettings) -> StageSpec:
+    return tasks_spec("execute", "execution", EXECUTE_VERSION, domain, tasks_digest, models, settings)
