@@ -4,13 +4,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import h5py
 import numpy as np
 import torch
 from torch.nn import functional as F
 
 from artifacts.errors import HtmError
-from artifacts.h5io import write_array, write_module
 from artifacts.store import ArtifactInfo, Store
 from stages import progress
 from stages.config import CpcConfig
@@ -19,7 +17,7 @@ from stages.models import load_cvae
 from stages.nets import CVAE, Connectivity
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import cpc_spec
-from stages.training import train
+from stages.training import model_writer, train
 
 
 @torch.no_grad()
@@ -139,10 +137,6 @@ def train_cpc(
             "resumed_from_epoch": result.resumed_from_epoch,
         }
 
-        def write(f: h5py.File) -> None:
-            write_module(f.create_group("model"), model, model.hparams)
-            write_array(f, "epoch_losses", np.array(result.epoch_losses))
-
-        return write
+        return model_writer(model, result)
 
     return run_stage(store, spec, compute, force=force)

@@ -4,18 +4,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import h5py
 import numpy as np
 import torch
 
-from artifacts.h5io import write_array, write_module
 from artifacts.store import ArtifactInfo, Store
 from stages.config import InverseConfig
 from stages.data import Frames, float_images, load_frames
 from stages.nets import InverseModel
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import inverse_spec
-from stages.training import train
+from stages.training import model_writer, train
 
 
 def inverse_batch(
@@ -95,10 +93,6 @@ def train_inverse(
             "resumed_from_epoch": result.resumed_from_epoch,
         }
 
-        def write(f: h5py.File) -> None:
-            write_module(f.create_group("model"), model, model.hparams)
-            write_array(f, "epoch_losses", np.array(result.epoch_losses))
-
-        return write
+        return model_writer(model, result)
 
     return run_stage(store, spec, compute, force=force)

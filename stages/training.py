@@ -7,9 +7,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import h5py
 import numpy as np
 import torch
 
+from artifacts.h5io import write_array, write_module
 from stages import progress
 
 CHECKPOINT = "checkpoint.pt"
@@ -96,3 +98,13 @@ def train(
             )
     model.eval()
     return result
+
+
+def model_writer(model: torch.nn.Module, result: TrainResult) -> Callable[[h5py.File], None]:
+    """Writes a trained network (weights and hyperparameters) and its per-epoch losses into an artifact."""
+
+    def write(f: h5py.File) -> None:
+        write_module(f.create_group("model"), model, model.hparams)  # type: ignore[arg-type]
+        write_array(f, "epoch_losses", np.array(result.epoch_losses))
+
+    return write
