@@ -25,7 +25,7 @@ def edge_weights(log_scores: np.ndarray, weight: str) -> np.ndarray:
         return np.exp(-normalised_log_scores(log_scores))
     if weight == "energy":
         shifted = log_scores - log_scores.max()
-        weights = np.exp(-np.clip(shifted, -700, 0))
+        weights = np.exp(-np.clip(shifted, -80, 0))
         np.fill_diagonal(weights, np.inf)
         return weights
     raise ValueError(f"unknown edge weight {weight!r}; choose one of {', '.join(WEIGHTS)}")
