@@ -8,11 +8,10 @@ import torch
 
 from artifacts.h5io import write_array, write_json_attr
 from artifacts.store import Store
-from stages.domains import make_domain
 from stages.execute import Episode, aggregate, run_tasks, write_episode, write_media
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import Models, PlanningSettings, evaluate_spec
-from stages.tasks import Task, tasks_digest
+from stages.tasks import Task, tasks_digest, tasks_to_json
 
 
 def evaluate(
@@ -33,7 +32,7 @@ def evaluate(
 
         def write(f: h5py.File) -> None:
             _write_table(f, episodes)
-            write_json_attr(f, "tasks", [t.to_json(make_domain(t.domain)) for t in tasks])
+            write_json_attr(f, "tasks", tasks_to_json(tasks))
             for i, episode in enumerate(episodes):
                 write_episode(f.create_group(f"task-{i:03d}"), episode, with_frames=False)
 

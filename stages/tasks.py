@@ -146,11 +146,18 @@ def write_task_dir(out: Path, task: Task, domain: Domain) -> Path:
     return task_file
 
 
+def tasks_to_json(tasks: list[Task]) -> list[dict[str, Any]]:
+    """The task-file form of every task, building each domain once."""
+    domains = {name: make_domain(name) for name in {t.domain for t in tasks}}
+    data = [t.to_json(domains[t.domain]) for t in tasks]
+    for domain in domains.values():
+        domain.close()
+    return data
+
+
 def tasks_digest(tasks: list[Task]) -> str:
     """Content hash of a task list, part of the cache key of whatever runs it."""
-    domains = {t.domain: make_domain(t.domain) for t in tasks}
-    text = canonical_json([t.to_json(domains[t.domain]) for t in tasks])
-    return hashlib.sha256(text.encode()).hexdigest()
+    return hashlib.sha256(canonical_json(tasks_to_json(tasks)).encode()).hexdigest()
 
 
 def held_out_tasks(domain_name: str, n_tasks: int) -> list[Task]:
