@@ -24,10 +24,12 @@ from htmcli.options import (
     StoreOpt,
 )
 from htmcli.planning import (
+    AvoidStalled,
     Lookahead,
     MaxSteps,
     Prune,
     ReachMargin,
+    RejectImplausible,
     ReplanEvery,
     Samples,
     Slack,
@@ -55,6 +57,7 @@ def evaluate_command(
     inverse: InverseRef = None,
     samples: Samples = None,
     weight: Weight = None,
+    reject_implausible: RejectImplausible = None,
     prune: Prune = None,
     slack: Slack = None,
     max_steps: MaxSteps = None,
@@ -62,6 +65,7 @@ def evaluate_command(
     threshold: Threshold = None,
     lookahead: Lookahead = None,
     reach_margin: ReachMargin = None,
+    avoid_stalled: AvoidStalled = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -83,6 +87,7 @@ def evaluate_command(
         seed,
         n_samples=samples,
         weight=weight,
+        reject_implausible=reject_implausible,
         prune=prune,
         prune_slack=slack,
         max_steps=max_steps,
@@ -90,6 +95,7 @@ def evaluate_command(
         threshold=threshold,
         lookahead=lookahead,
         reach_margin=reach_margin,
+        avoid_stalled=avoid_stalled,
     )
     from stages.evaluate import evaluate
 

@@ -45,12 +45,22 @@ ImagePath = Annotated[Path, typer.Option(help="A PNG or JPEG image.")]
 Samples = Annotated[int | None, typer.Option("--samples", help=field_help(HallucinateConfig, "n_samples"))]
 Weight = Annotated[str | None, typer.Option(help=field_help(GraphConfig, "weight"))]
 Prune = Annotated[bool | None, typer.Option(help=field_help(PlanConfig, "prune"))]
+RejectImplausible = Annotated[
+    bool | None,
+    typer.Option(
+        "--reject-implausible/--keep-implausible", help=field_help(GraphConfig, "reject_implausible")
+    ),
+]
 Slack = Annotated[float | None, typer.Option("--slack", help=field_help(PlanConfig, "prune_slack"))]
 MaxSteps = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "max_steps"))]
 ReplanEvery = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "replan_every"))]
 Threshold = Annotated[float | None, typer.Option(help=field_help(ExecuteConfig, "threshold"))]
 Lookahead = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "lookahead"))]
 ReachMargin = Annotated[float | None, typer.Option(help=field_help(ExecuteConfig, "reach_margin"))]
+AvoidStalled = Annotated[
+    bool | None,
+    typer.Option("--avoid-stalled/--no-avoid-stalled", help=field_help(ExecuteConfig, "avoid_stalled")),
+]
 
 
 def check_weight(weight: str | None) -> None:
@@ -116,6 +126,7 @@ def build_graph_command(
     nodes: NodesRef = None,
     connectivity: ConnectivityRef = None,
     weight: Weight = None,
+    reject_implausible: RejectImplausible = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -132,7 +143,7 @@ def build_graph_command(
     check_weight(weight)
     nodes_info = session.resolve(nodes, "nodes")
     model = session.resolve(connectivity, "connectivity", nodes_info.domain)
-    config = preset_config(GraphConfig, preset, weight=weight)
+    config = preset_config(GraphConfig, preset, weight=weight, reject_implausible=reject_implausible)
     from stages.build_graph import build_graph
 
     session.emit(build_graph(session.store, nodes_info, model, config, device(device_name), force))
@@ -146,6 +157,7 @@ def plan_command(
     connectivity: ConnectivityRef = None,
     samples: Samples = None,
     weight: Weight = None,
+    reject_implausible: RejectImplausible = None,
     prune: Prune = None,
     slack: Slack = None,
     out: Annotated[Path | None, typer.Option(help="Also copy the plan's PNG strip to this file.")] = None,
@@ -171,7 +183,13 @@ def plan_command(
         for role, p in (("context", context), ("start", start), ("goal", goal))
     }
     settings = planning_settings(
-        preset, seed, n_samples=samples, weight=weight, prune=prune, prune_slack=slack
+        preset,
+        seed,
+        n_samples=samples,
+        weight=weight,
+        reject_implausible=reject_implausible,
+        prune=prune,
+        prune_slack=slack,
     )
     dev = device(device_name)
     from stages.plan import plan_stage, prepare_graph, strip_path, write_plan_gif
@@ -215,6 +233,7 @@ def execute_command(
     inverse: InverseRef = None,
     samples: Samples = None,
     weight: Weight = None,
+    reject_implausible: RejectImplausible = None,
     prune: Prune = None,
     slack: Slack = None,
     max_steps: MaxSteps = None,
@@ -222,6 +241,7 @@ def execute_command(
     threshold: Threshold = None,
     lookahead: Lookahead = None,
     reach_margin: ReachMargin = None,
+    avoid_stalled: AvoidStalled = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -241,6 +261,7 @@ def execute_command(
         seed,
         n_samples=samples,
         weight=weight,
+        reject_implausible=reject_implausible,
         prune=prune,
         prune_slack=slack,
         max_steps=max_steps,
@@ -248,6 +269,7 @@ def execute_command(
         threshold=threshold,
         lookahead=lookahead,
         reach_margin=reach_margin,
+        avoid_stalled=avoid_stalled,
     )
     from stages.execute import execute, media_paths
 

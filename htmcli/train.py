@@ -6,6 +6,7 @@ from typing import Annotated
 
 import typer
 
+from artifacts.errors import HtmError
 from htmcli.options import (
     CvaeRef,
     DatasetRef,
@@ -67,6 +68,8 @@ def train_cpc_command(
     max_k: Annotated[int | None, _help(CpcConfig, "max_k")] = None,
     hallucinated_negatives: Annotated[int | None, _help(CpcConfig, "hallucinated_negatives")] = None,
     init_from_cvae: Annotated[bool | None, _help(CpcConfig, "init_from_cvae")] = None,
+    plausibility_weight: Annotated[float | None, _help(CpcConfig, "plausibility_weight")] = None,
+    plausibility_quantile: Annotated[float | None, _help(CpcConfig, "plausibility_quantile")] = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -77,6 +80,12 @@ def train_cpc_command(
 ) -> None:
     """Train the CPC connectivity model f(o, o') = exp(z'^T W z). Reads a `dataset` and a `cvae` (its
     samples are extra negatives); writes a `connectivity` artifact."""
+    if plausibility_quantile is not None and not 0.0 < plausibility_quantile < 1.0:
+        raise HtmError(
+            f"--plausibility-quantile must lie strictly between 0 and 1, got {plausibility_quantile}"
+        )
+    if plausibility_weight is not None and plausibility_weight < 0.0:
+        raise HtmError(f"--plausibility-weight must be 0 or more, got {plausibility_weight}")
     session = Session.open(store, json_out, quiet)
     data = session.resolve(dataset, "dataset")
     cvae_info = session.resolve(cvae, "cvae", data.domain)
@@ -89,6 +98,8 @@ def train_cpc_command(
         max_k=max_k,
         hallucinated_negatives=hallucinated_negatives,
         init_from_cvae=init_from_cvae,
+        plausibility_weight=plausibility_weight,
+        plausibility_quantile=plausibility_quantile,
     )
     from stages.train_cpc import train_cpc
 

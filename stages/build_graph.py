@@ -14,8 +14,9 @@ from stages.nets import Connectivity, to_tensor
 from stages.planning import edge_weights
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 
-VERSION = 1
+VERSION = 2
 EMBED_BATCH = 512
+MIN_NODES = 2
 
 
 @torch.no_grad()
@@ -27,6 +28,16 @@ def embed(model: Connectivity, images: np.ndarray, context: np.ndarray, device: 
         batch = to_tensor(images[start : start + EMBED_BATCH], device)
         parts.append(model.embed(batch, ctx.expand(len(batch), -1, -1, -1)))
     return torch.cat(parts)
+
+
+def plausible_nodes(plausibility: torch.Tensor, floor: torch.Tensor, reject: bool) -> torch.Tensor:
+    """Indices of the nodes at or above the plausibility floor (every node when rejection is off, or
+    when fewer than two would remain)."""
+    everything = torch.arange(len(plausibility), device=plausibility.device)
+    if not reject:
+        return everything
+    kept = torch.nonzero(plausibility >= floor).flatten()
+    return kept if len(kept) >= MIN_NODES else everything
 
 
 def read_nodes(info: ArtifactInfo) -> tuple[np.ndarray, np.ndarray]:
@@ -63,11 +74,16 @@ def build_graph(
                 f"{model.hparams['image_size']} px; hallucinate with a CVAE of the same size"
             )
         z = embed(model, images, context, device)
+        plausibility = model.plausibility(z)
+        kept = plausible_nodes(plausibility, model.plausibility_floor, config.reject_implausible)
+        z = z[kept]
         log_scores = model.log_scores(z, z).cpu().numpy()
         weights = edge_weights(log_scores, config.weight)
-        work.summary = {"nodes": len(images), "weight": config.weight}
+        work.summary = {"nodes": len(kept), "rejected": len(images) - len(kept), "weight": config.weight}
 
         def write(f: h5py.File) -> None:
+            write_array(f, "kept", kept.cpu().numpy())
+            write_array(f, "plausibility", plausibility.cpu().numpy())
             write_array(f, "embeddings", z.cpu().numpy())
             write_array(f, "log_scores", log_scores)
             write_array(f, "weights", weights)

@@ -82,6 +82,13 @@ class CpcConfig:
     """CVAE samples drawn once per training context to serve as negatives."""
     init_from_cvae: bool = True
     """Start the encoder from the trained CVAE's posterior encoder instead of random weights."""
+    plausibility_weight: float = 1.0
+    """Weight of the plausibility loss: a head on z learns to tell CVAE reconstructions of real frames
+    from CVAE prior samples, so malformed hallucinations can be left out of the graph (0 turns it off)."""
+    plausibility_samples: int = 8
+    """Reconstructions and as many prior samples per context and update for the plausibility loss."""
+    plausibility_quantile: float = 0.05
+    """A node is implausible when it scores below this quantile of held-out reconstructions of real frames."""
 
 
 @dataclass(frozen=True)
@@ -114,6 +121,8 @@ class HallucinateConfig:
 class GraphConfig:
     weight: str = "density"
     """Edge weight: `density` (normalised density ratio sum_s f(s, j) / f(i, j)) or `energy` (1 / f)."""
+    reject_implausible: bool = True
+    """Leave out the hallucinations the connectivity model scores as implausible (below its floor)."""
 
 
 @dataclass(frozen=True)
@@ -138,6 +147,8 @@ class ExecuteConfig:
     """Waypoints past the current one that the controller may skip to when they look reachable."""
     stall_steps: int = 30
     """Replan at once when the waypoint has not advanced for this many steps."""
+    avoid_stalled: bool = True
+    """Leave a waypoint the controller stalled on out of every later plan of the episode."""
 
 
 @dataclass(frozen=True)

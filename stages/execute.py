@@ -51,6 +51,8 @@ class Episode:
     success: bool = False
     final_distance: float = float("inf")
     blocked: bool = False
+    avoided: list[int] = field(default_factory=list)
+    """Graph nodes left out of later plans because the controller stalled on them, in order."""
 
     @property
     def steps(self) -> int:
@@ -65,6 +67,7 @@ class Episode:
             "final_distance": round(self.final_distance, 4),
             "steps": self.steps,
             "replans": len(self.plans) - 1,
+            "avoided": len(self.avoided),
             "blocked": self.blocked,
             **{name: round(self.mean_score(name), 4) for name in ("fidelity", "feasibility", "completeness")},
         }
@@ -134,7 +137,7 @@ def run_episode(
     )
 
     def replan(obs: np.ndarray) -> VisualPlan:
-        plan = planner.plan(obs, goal)
+        plan = planner.plan(obs, goal, avoid=episode.avoided)
         episode.plans.append(plan)
         episode.scores.append(vars(score_plan(plan.images, context, goal, geometry)))
         follower.target = 1
@@ -147,6 +150,9 @@ def run_episode(
         if domain.distance(episode.states[-1], task.goal) <= limits.threshold:
             break
         if step and (step % limits.replan_every == 0 or stalled >= limits.stall_steps):
+            stuck_on = plan.nodes[follower.target]
+            if config.avoid_stalled and stalled >= limits.stall_steps and stuck_on < planner.size:
+                episode.avoided.append(stuck_on)
             plan, stalled = replan(obs), 0
             last_target = follower.target
         action = follower.act(obs, plan)

@@ -110,16 +110,20 @@ class CVAE(nn.Module):
         return self.decoder(z, h.expand(n, -1), context.expand(n, -1, -1, -1))
 
     @torch.no_grad()
+    def reconstruct(self, images: torch.Tensor, contexts: torch.Tensor) -> torch.Tensor:
+        """decode(mean of q(z | x, c)) for images (B, 3, H, W), each with its own context image."""
+        h = self.context_encoder(contexts)
+        q_mu, _ = self.posterior(torch.cat([images, contexts], dim=1)).chunk(2, dim=1)
+        return self.decoder(q_mu, h, contexts)
+
+    @torch.no_grad()
     def reencoding_error(self, images: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
         """Squared error of decode(mean of q(z | x, c)) against x, per image of one context (1, 3, H, W).
 
         Images the model can explain are reproduced almost exactly; malformed samples are not.
         """
-        n = len(images)
-        contexts = context.expand(n, -1, -1, -1)
-        h = self.context_encoder(context).expand(n, -1)
-        q_mu, _ = self.posterior(torch.cat([images, contexts], dim=1)).chunk(2, dim=1)
-        return ((self.decoder(q_mu, h, contexts) - images) ** 2).flatten(1).sum(1)
+        contexts = context.expand(len(images), -1, -1, -1)
+        return ((self.reconstruct(images, contexts) - images) ** 2).flatten(1).sum(1)
 
     @torch.no_grad()
     def sample_batch(self, contexts: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
@@ -139,6 +143,9 @@ class Connectivity(nn.Module):
         self.hparams: dict[str, Any] = {"image_size": image_size, "z_dim": z_dim, "channels": list(channels)}
         self.encoder = ConvEncoder(6, image_size, channels, z_dim)
         self.W = nn.Parameter(torch.eye(z_dim) + 0.01 * torch.randn(z_dim, z_dim))
+        self.plausibility_head = nn.Sequential(nn.Linear(z_dim, 64), nn.LeakyReLU(0.2), nn.Linear(64, 1))
+        self.plausibility_floor: torch.Tensor
+        self.register_buffer("plausibility_floor", torch.tensor(float("-inf")))
 
     def embed(self, obs: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
         return self.encoder(torch.cat([obs, context], dim=1))
@@ -146,6 +153,10 @@ class Connectivity(nn.Module):
     def log_scores(self, z_from: torch.Tensor, z_to: torch.Tensor) -> torch.Tensor:
         """Matrix of log f(i -> j) = z_j^T W z_i for all pairs, (len(z_from), len(z_to))."""
         return (z_from @ self.W.T) @ z_to.T
+
+    def plausibility(self, z: torch.Tensor) -> torch.Tensor:
+        """Log-odds that an embedded image is a state the data holds rather than a malformed sample."""
+        return self.plausibility_head(z).squeeze(-1)
 
     def init_encoder_from(self, cvae: CVAE) -> None:
         """Copy the CVAE posterior's convolutions (the same (o, c) input and widths) into the encoder."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,7 +41,8 @@ class Graph:
         with h5py.File(graph_info.path, "r") as f:
             z = torch.from_numpy(f["embeddings"][()]).to(device)
             log_scores = f["log_scores"][()]
-        return cls(images, context, z, log_scores)
+            kept = f["kept"][()]
+        return cls(images[kept], context, z, log_scores)
 
 
 @dataclass(frozen=True)
@@ -70,7 +72,8 @@ class Planner:
         return embed(self.model, images, self.graph.context, self.device)
 
     @torch.no_grad()
-    def plan(self, start: np.ndarray, goal: np.ndarray) -> VisualPlan:
+    def plan(self, start: np.ndarray, goal: np.ndarray, avoid: Collection[int] = ()) -> VisualPlan:
+        """The shortest path from start to goal, never through the graph nodes in `avoid`."""
         extra = self.embed(np.stack([start, goal]))
         z = torch.cat([self.graph.embeddings, extra])
         n = self.size
@@ -78,9 +81,16 @@ class Planner:
         log_scores[:n, :n] = self.graph.log_scores
         log_scores[n:, :] = self.model.log_scores(extra, z).cpu().numpy()
         log_scores[:n, n:] = self.model.log_scores(self.graph.embeddings, extra).cpu().numpy()
-        path = shortest_path(log_scores, n, n + 1, self.weight, self.config.prune, self.config.prune_slack)
+        usable = np.setdiff1d(np.arange(n + 2), np.fromiter(avoid, np.int64, len(avoid)))
+        if len(usable) < n + 2:
+            log_scores = log_scores[np.ix_(usable, usable)]
+        m = len(usable)
+        path = shortest_path(
+            log_scores, m - 2, m - 1, self.weight, self.config.prune, self.config.prune_slack
+        )
+        nodes = [int(usable[i]) for i in path.nodes]
         all_images = np.concatenate([self.graph.images, start[None], goal[None]])
-        return VisualPlan(all_images[path.nodes], path.nodes, z[path.nodes], path.threshold, path.cost)
+        return VisualPlan(all_images[nodes], nodes, z[nodes], path.threshold, path.cost)
 
     @torch.no_grad()
     def log_p_to_plan(self, z_obs: torch.Tensor, plan: VisualPlan) -> np.ndarray:

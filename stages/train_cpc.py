@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -19,6 +20,19 @@ from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import cpc_spec
 from stages.training import model_writer, train
 
+HELD_OUT_PER_CONTEXT = 16
+
+
+@dataclass(frozen=True)
+class Banks:
+    """Images drawn once per training context (uint8 (C, n, 3, h, w)): CVAE prior samples, CVAE
+    reconstructions of real frames for training the plausibility head, and held-out reconstructions
+    for setting its floor."""
+
+    samples: torch.Tensor
+    reconstructions: torch.Tensor
+    held_out: torch.Tensor
+
 
 @torch.no_grad()
 def hallucination_bank(
@@ -30,9 +44,37 @@ def hallucination_bank(
     with progress.bar("hallucinate negatives", frames.n_contexts) as advance:
         for context in frames.contexts:
             images = cvae.sample(float_images(context[None], device), per_context, generator)
-            bank.append((images * 255).round().to(torch.uint8).cpu())
+            bank.append(as_uint8(images))
             advance()
     return torch.stack(bank)
+
+
+@torch.no_grad()
+def reconstruction_bank(
+    cvae: CVAE, frames: Frames, per_context: int, rng: np.random.Generator, device: torch.device
+) -> torch.Tensor:
+    """uint8 (C, per_context, 3, h, w): CVAE reconstructions of random real frames of every context."""
+    bank = []
+    for c in range(frames.n_contexts):
+        j = rng.integers(frames.n_trajectories, size=per_context)
+        t = rng.integers(frames.length + 1, size=per_context)
+        images = float_images(frames.observations[c, j, t], device)
+        contexts = float_images(frames.contexts[c].expand(per_context, -1, -1, -1), device)
+        bank.append(as_uint8(cvae.reconstruct(images, contexts)))
+    return torch.stack(bank)
+
+
+def as_uint8(images: torch.Tensor) -> torch.Tensor:
+    return (images.clamp(0, 1) * 255).round().to(torch.uint8).cpu()
+
+
+def make_banks(cvae: CVAE, frames: Frames, config: CpcConfig, seed: int, device: torch.device) -> Banks:
+    rng = np.random.default_rng(seed)
+    return Banks(
+        samples=hallucination_bank(cvae, frames, config.samples_per_context, seed, device),
+        reconstructions=reconstruction_bank(cvae, frames, config.samples_per_context, rng, device),
+        held_out=reconstruction_bank(cvae, frames, HELD_OUT_PER_CONTEXT, rng, device),
+    )
 
 
 def contrastive_logits(
@@ -42,12 +84,13 @@ def contrastive_logits(
     config: CpcConfig,
     rng: np.random.Generator,
     device: torch.device,
+    c: np.ndarray,
 ) -> torch.Tensor:
-    """(G, P, P + M + H) logits: each anchor against its positive, the other anchors' positives, extra
-    frames of its context and hallucinations of its context. The positive of anchor p is column p."""
-    G, P, M = config.contexts_per_batch, config.anchors_per_context, config.negatives
+    """(G, P, P + M + H) logits for the G contexts c: each anchor against its positive, the other anchors'
+    positives, extra frames of its context and hallucinations of its context. The positive of anchor p is
+    column p."""
+    G, P, M = len(c), config.anchors_per_context, config.negatives
     H = config.hallucinated_negatives if bank is not None else 0
-    c = rng.choice(frames.n_contexts, G, replace=frames.n_contexts < G)
     cc = np.repeat(c, P)
     _, j, t, k = frames.sample_index(rng, G * P, config.max_k, config.min_k)
     _, jn, tn, _ = frames.sample_index(rng, G * M, 1)
@@ -67,14 +110,44 @@ def contrastive_logits(
     return torch.einsum("gpz,gqz->gpq", anchors @ model.W.T, torch.cat(candidates, dim=1))
 
 
+def plausibility_loss(
+    model: Connectivity, frames: Frames, banks: Banks, n: int, c: np.ndarray, rng: np.random.Generator
+) -> torch.Tensor:
+    """Binary cross-entropy of the plausibility head: reconstructions of real frames (label 1) against
+    prior samples (label 0), n of each per context."""
+    cc = np.repeat(c, n)
+    real = banks.reconstructions[cc, rng.integers(banks.reconstructions.shape[1], size=len(cc))]
+    fake = banks.samples[cc, rng.integers(banks.samples.shape[1], size=len(cc))]
+    device = model.W.device
+    images = float_images(torch.cat([real, fake]), device)
+    contexts = float_images(frames.contexts[np.tile(cc, 2)], device)
+    logits = model.plausibility(model.embed(images, contexts))
+    labels = torch.cat([torch.ones(len(cc)), torch.zeros(len(cc))]).to(device)
+    return F.binary_cross_entropy_with_logits(logits, labels)
+
+
+def choose_contexts(frames: Frames, config: CpcConfig, rng: np.random.Generator) -> np.ndarray:
+    return rng.choice(
+        frames.n_contexts, config.contexts_per_batch, replace=frames.n_contexts < config.contexts_per_batch
+    )
+
+
 def cpc_step(
-    model: Connectivity, frames: Frames, bank: torch.Tensor | None, config: CpcConfig, device: torch.device
+    model: Connectivity, frames: Frames, banks: Banks | None, config: CpcConfig, device: torch.device
 ) -> Callable[[np.random.Generator, float], float]:
+    negatives = banks.samples if banks is not None and config.hallucinated_negatives else None
+    with_plausibility = banks is not None and config.plausibility_weight > 0
+
     def step(rng: np.random.Generator, fraction: float) -> float:
-        logits = contrastive_logits(model, frames, bank, config, rng, device)
+        c = choose_contexts(frames, config, rng)
+        logits = contrastive_logits(model, frames, negatives, config, rng, device, c)
         G, P, _ = logits.shape
         labels = torch.arange(P, device=device).repeat(G)
         loss = F.cross_entropy(logits.reshape(G * P, -1), labels)
+        if with_plausibility:
+            assert banks is not None
+            bce = plausibility_loss(model, frames, banks, config.plausibility_samples, c, rng)
+            loss = loss + config.plausibility_weight * bce
         loss.backward()
         return float(loss.detach())
 
@@ -89,10 +162,33 @@ def held_out_accuracy(
     rng = np.random.default_rng(54321)
     hits = total = 0
     for _ in range(8):
-        logits = contrastive_logits(model, frames, bank, config, rng, device)
+        c = choose_contexts(frames, config, rng)
+        logits = contrastive_logits(model, frames, bank, config, rng, device, c)
         hits += int((logits.argmax(-1) == torch.arange(logits.shape[1], device=device)).sum())
         total += logits.shape[0] * logits.shape[1]
     return hits / total
+
+
+@torch.no_grad()
+def bank_plausibility(model: Connectivity, frames: Frames, bank: torch.Tensor) -> torch.Tensor:
+    """Plausibility log-odds of every image of a bank, each with its own context."""
+    device = model.W.device
+    n = bank.shape[1]
+    scores = []
+    for c in range(frames.n_contexts):
+        contexts = float_images(frames.contexts[c].expand(n, -1, -1, -1), device)
+        scores.append(model.plausibility(model.embed(float_images(bank[c], device), contexts)))
+    return torch.cat(scores)
+
+
+def set_plausibility_floor(
+    model: Connectivity, frames: Frames, banks: Banks, quantile: float
+) -> dict[str, float]:
+    """Sets the floor to the quantile of held-out reconstructions; returns how many prior samples pass."""
+    floor = torch.quantile(bank_plausibility(model, frames, banks.held_out).double(), quantile)
+    model.plausibility_floor.fill_(float(floor))
+    passing = (bank_plausibility(model, frames, banks.samples) >= floor).double().mean()
+    return {"plausibility_floor": round(float(floor), 4), "plausible_samples": round(float(passing), 4)}
 
 
 def train_cpc(
@@ -118,12 +214,12 @@ def train_cpc(
         model = Connectivity(config.image_size, config.z_dim, config.channels).to(device)
         if config.init_from_cvae and tuple(cvae.hparams["channels"]) == config.channels:
             model.init_encoder_from(cvae)
-        bank = None
-        if config.hallucinated_negatives:
-            bank = hallucination_bank(cvae, frames, config.samples_per_context, seed, device)
+        banks = None
+        if config.hallucinated_negatives or config.plausibility_weight > 0:
+            banks = make_banks(cvae, frames, config, seed, device)
         result = train(
             model,
-            cpc_step(model, frames, bank, config, device),
+            cpc_step(model, frames, banks, config, device),
             epochs=config.epochs,
             batches_per_epoch=config.batches_per_epoch,
             lr=config.lr,
@@ -132,10 +228,13 @@ def train_cpc(
             label="train-cpc",
         )
         work.resumed = result.resumed_from_epoch > 0
+        negatives = banks.samples if banks is not None and config.hallucinated_negatives else None
         work.summary = {
-            "accuracy": round(held_out_accuracy(model, frames, bank, config, device), 4),
+            "accuracy": round(held_out_accuracy(model, frames, negatives, config, device), 4),
             "resumed_from_epoch": result.resumed_from_epoch,
         }
+        if banks is not None and config.plausibility_weight > 0:
+            work.summary |= set_plausibility_floor(model, frames, banks, config.plausibility_quantile)
 
         return model_writer(model, result)
 

@@ -214,3 +214,12 @@ def test_images_written_as_png_can_be_read_back(tmp_path: Path) -> None:
     image = np.random.default_rng(0).integers(0, 255, (64, 64, 3), dtype=np.uint8)
     save_png(tmp_path / "x.png", image)
     assert np.array_equal(load_image(tmp_path / "x.png", 64, "test"), image)
+
+
+@pytest.mark.parametrize(
+    ("option", "value"), [("--plausibility-quantile", "1.5"), ("--plausibility-weight", "-1")]
+)
+def test_bad_plausibility_settings(tmp_path: Path, option: str, value: str) -> None:
+    result = htm("train-cpc", option, value, store=tmp_path / "s")
+    assert_one_line_error(result, option)
+    assert not (tmp_path / "s").exists()

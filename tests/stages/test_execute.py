@@ -1,4 +1,5 @@
-from dataclasses import dataclass
+from collections.abc import Collection
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -7,9 +8,9 @@ import torch
 from stages.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
 from stages.domains import make_domain
 from stages.domains.wall import INFLATED_HALF
-from stages.execute import Follower, run_episode, run_tasks
+from stages.execute import Episode, Follower, run_episode, run_tasks
 from stages.nets import InverseModel
-from stages.plan import VisualPlan, make_planner, prepare_graph
+from stages.plan import Graph, Planner, VisualPlan, make_planner, prepare_graph
 from stages.specs import Models, PlanningSettings
 from stages.tasks import held_out_task, render_task
 
@@ -109,3 +110,89 @@ def test_tasks_in_one_context_share_its_graph(tiny_pipeline, tmp_path: Path) -> 
     episodes = run_tasks(store, [first, second], models, settings(max_steps=5), CPU)
     assert len(episodes) == 2
     assert len(store.list_artifacts("nodes")) == 1 and len(store.list_artifacts("graph")) == 1
+
+
+class LineModel:
+    """A stand-in energy model on a line: an image's z is its first pixel's brightness, and
+    log f(a -> b) = -50 (z_a - z_b)^2, so only near neighbours are strongly linked."""
+
+    def embed(self, images: torch.Tensor, contexts: torch.Tensor) -> torch.Tensor:
+        return images[:, :1, 0, 0]
+
+    def log_scores(self, z_from: torch.Tensor, z_to: torch.Tensor) -> torch.Tensor:
+        return -50.0 * (z_from - z_to.T) ** 2
+
+
+def line_planner(positions: list[float]) -> Planner:
+    model = LineModel()
+    z = torch.tensor(positions, dtype=torch.float32)[:, None]
+    graph = Graph(
+        np.zeros((len(positions), 8, 8, 3), np.uint8),
+        np.zeros((8, 8, 3), np.uint8),
+        z,
+        model.log_scores(z, z).numpy(),
+    )
+    return Planner(graph, model, "density", PlanConfig(), CPU)  # type: ignore[arg-type]
+
+
+def grey(level: int) -> np.ndarray:
+    return np.full((8, 8, 3), level, np.uint8)
+
+
+def test_plan_never_passes_through_avoided_nodes() -> None:
+    planner = line_planner([0.1 * i for i in range(1, 10)])
+    first = planner.plan(grey(0), grey(255))
+    assert first.nodes == [9, *range(9), 10]
+    detour = planner.plan(grey(0), grey(255), avoid=[4, 5])
+    assert detour.nodes == [9, 0, 1, 2, 3, 6, 7, 8, 10]
+    assert len(detour.images) == len(detour.embeddings) == len(detour.nodes)
+
+
+@dataclass
+class StuckPlanner:
+    """Plans start -> the two lowest graph nodes not avoided -> goal; the observation never links to any."""
+
+    graph: Graph
+    calls: list[list[int]] = field(default_factory=list)
+
+    @property
+    def size(self) -> int:
+        return len(self.graph.images)
+
+    def plan(self, start: np.ndarray, goal: np.ndarray, avoid: Collection[int] = ()) -> VisualPlan:
+        self.calls.append(list(avoid))
+        free = [i for i in range(self.size) if i not in set(avoid)][:2]
+        nodes = [self.size, *free, self.size + 1]
+        return VisualPlan(
+            np.zeros((len(nodes), 32, 32, 3), np.uint8), nodes, torch.zeros(len(nodes), 1), 0.0, 1.0
+        )
+
+    def embed(self, images: np.ndarray) -> torch.Tensor:
+        return torch.zeros(len(images), 1)
+
+    def log_p_to_plan(self, z: torch.Tensor, plan: VisualPlan) -> np.ndarray:
+        return np.full(len(plan.nodes), -50.0)
+
+
+def stuck_episode(avoid_stalled: bool) -> tuple[Episode, StuckPlanner]:
+    """12 steps on a plan the controller never advances along, replanning after every 3."""
+    images, context = np.zeros((10, 32, 32, 3), np.uint8), np.zeros((32, 32, 3), np.uint8)
+    planner = StuckPlanner(Graph(images, context, torch.zeros(10, 1), np.zeros((10, 10))))
+    domain = make_domain("wall")
+    config = ExecuteConfig(max_steps=12, replan_every=1000, stall_steps=3, avoid_stalled=avoid_stalled)
+    inverse = InverseModel(32, (8,), 2, 0.05)
+    episode = run_episode(domain, held_out_task(domain, "test", 0), planner, inverse, config, CPU)  # type: ignore[arg-type]
+    domain.close()
+    return episode, planner
+
+
+def test_a_waypoint_the_controller_stalls_on_is_avoided_afterwards() -> None:
+    episode, planner = stuck_episode(avoid_stalled=True)
+    assert episode.avoided == [0, 1, 2]
+    assert planner.calls == [[], [0], [0, 1], [0, 1, 2]]
+    assert [plan.nodes[1] for plan in episode.plans] == [0, 1, 2, 3]
+
+
+def test_stalled_waypoints_stay_in_plans_when_avoidance_is_off() -> None:
+    episode, planner = stuck_episode(avoid_stalled=False)
+    assert episode.avoided == [] and planner.calls == [[], [], [], []]

@@ -1,0 +1,55 @@
+import numpy as np
+import torch
+
+from stages.config import CpcConfig, preset_config
+from stages.data import Frames, load_frames
+from stages.nets import Connectivity
+from stages.train_cpc import Banks, bank_plausibility, plausibility_loss, set_plausibility_floor
+
+
+def block_free_banks(frames: Frames) -> Banks:
+    """Real frames as the 'reconstructions' (five trajectories per context, a sixth held out) and bare
+    context images, with no block, as the malformed 'prior samples'."""
+    shape = frames.observations.shape
+    real = frames.observations[:, :5].reshape(shape[0], -1, *shape[-3:])
+    fake = frames.contexts[:, None].expand(-1, 8, -1, -1, -1).contiguous()
+    return Banks(samples=fake, reconstructions=real, held_out=frames.observations[:, 5])
+
+
+def trained_head(frames: Frames, banks: Banks, steps: int) -> tuple[Connectivity, list[float]]:
+    config = preset_config(CpcConfig, "tiny")
+    torch.manual_seed(0)
+    model = Connectivity(config.image_size, config.z_dim, config.channels)
+    optimizer = torch.optim.Adam(model.parameters(), lr=3e-3)
+    rng = np.random.default_rng(0)
+    contexts = np.arange(frames.n_contexts)
+    losses = []
+    for _ in range(steps):
+        optimizer.zero_grad()
+        loss = plausibility_loss(model, frames, banks, 8, contexts, rng)
+        loss.backward()
+        optimizer.step()
+        losses.append(float(loss.detach()))
+    return model, losses
+
+
+def test_plausibility_head_tells_frames_from_malformed_samples(tiny_pipeline) -> None:
+    frames = load_frames(tiny_pipeline.dataset, 32)
+    banks = block_free_banks(frames)
+    model, losses = trained_head(frames, banks, steps=150)
+    assert np.mean(losses[-10:]) < 0.1 * np.mean(losses[:10])
+    held_out = bank_plausibility(model, frames, banks.held_out)
+    samples = bank_plausibility(model, frames, banks.samples)
+    assert float(held_out.median()) > float(samples.max())
+
+
+def test_floor_is_the_quantile_of_held_out_reconstructions(tiny_pipeline) -> None:
+    frames = load_frames(tiny_pipeline.dataset, 32)
+    banks = block_free_banks(frames)
+    model, _ = trained_head(frames, banks, steps=5)
+    summary = set_plausibility_floor(model, frames, banks, quantile=0.25)
+    held_out = bank_plausibility(model, frames, banks.held_out).double()
+    samples = bank_plausibility(model, frames, banks.samples)
+    floor = float(torch.quantile(held_out, 0.25))
+    assert np.isclose(float(model.plausibility_floor), floor, atol=1e-4)
+    assert summary["plausible_samples"] == round(float((samples >= floor).double().mean()), 4)
