@@ -17,10 +17,13 @@ models=(--cvae "$cvae" --inverse "$inverse")
 echo "| variant | success | success (blocked) | feasibility | fidelity | completeness | mean steps |"
 echo "| --- | --- | --- | --- | --- | --- | --- |"
 htm evaluate "${models[@]}" --connectivity "$cpc" "${common[@]}" | row "HTM (quick preset)"
-htm evaluate "${models[@]}" --connectivity "$cpc" --samples 300 "${common[@]}" | row "300 nodes instead of 1000"
+htm evaluate "${models[@]}" --connectivity "$cpc" --samples 300 "${common[@]}" | row "300 samples instead of 1000"
 htm evaluate "${models[@]}" --connectivity "$cpc" --no-prune "${common[@]}" | row "no pruning"
 htm evaluate "${models[@]}" --connectivity "$cpc" --weight energy "${common[@]}" | row "energy weight 1/f"
 htm evaluate "${models[@]}" --connectivity "$cpc" --replan-every 100000 "${common[@]}" | row "no periodic replanning"
+htm evaluate "${models[@]}" --connectivity "$cpc" --keep-implausible "${common[@]}" | row "implausible hallucinations kept in the graph"
+htm evaluate "${models[@]}" --connectivity "$cpc" --no-avoid-stalled "${common[@]}" | row "stalled waypoints not avoided"
+htm evaluate "${models[@]}" --connectivity "$cpc" --keep-implausible --no-avoid-stalled "${common[@]}" | row "neither"
 for variant in "--hallucinated-negatives 0|no CVAE samples as CPC negatives" \
                "--no-init-from-cvae|CPC encoder not initialised from the CVAE" \
                "--min-k 0 --max-k 0|CPC positive = the anchor itself (k = 0)"; do

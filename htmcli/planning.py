@@ -138,7 +138,8 @@ def build_graph_command(
     quiet: QuietOpt = False,
 ) -> None:
     """Embed every node once and score all N x N transitions as one matrix product. Reads `nodes` and a
-    `connectivity` model; writes a `graph` artifact (embeddings, log scores, edge weights)."""
+    `connectivity` model; writes a `graph` artifact (embeddings, log scores, edge weights) and a PNG contact
+    sheet of the samples it left out as implausible beside it."""
     session = Session.open(store, json_out, quiet)
     check_weight(weight)
     nodes_info = session.resolve(nodes, "nodes")
@@ -146,7 +147,22 @@ def build_graph_command(
     config = preset_config(GraphConfig, preset, weight=weight, reject_implausible=reject_implausible)
     from stages.build_graph import build_graph
 
-    session.emit(build_graph(session.store, nodes_info, model, config, device(device_name), force))
+    outcome = build_graph(session.store, nodes_info, model, config, device(device_name), force)
+    session.emit(outcome, rejected_sheet=rejected_sheet(outcome.info.path, nodes_info.path))
+
+
+def rejected_sheet(graph_path: Path, nodes_path: Path) -> str | None:
+    """A contact sheet of the samples left out of the graph, least plausible first, beside the graph."""
+    with h5py.File(graph_path, "r") as f:
+        kept, plausibility = f["kept"][()], f["plausibility"][()]
+    rejected = np.setdiff1d(np.arange(len(plausibility)), kept)
+    if not len(rejected):
+        return None
+    with h5py.File(nodes_path, "r") as f:
+        images = f["images"][()]
+    sheet = graph_path.with_name(f"{graph_path.stem}-rejected.png")
+    save_png(sheet, contact_sheet(images[rejected[np.argsort(plausibility[rejected])]]))
+    return str(sheet)
 
 
 def plan_command(

@@ -108,3 +108,30 @@ def test_sigkilled_training_resumes_from_its_last_epoch(tiny_pipeline, tmp_path:
     assert payload["resumed"] is True and payload["resumed_from_epoch"] >= 1
     assert "resumed from epoch" in resumed.stderr
     assert not list(store.rglob("*.partial")) and not list(store.glob(".work/*/checkpoint.pt"))
+
+
+def test_hallucinate_then_build_graph_with_and_without_rejection(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "store").root
+    d = tmp_path / "task"
+    assert htm("task", "--domain", "wall", "--split", "test", "--index", "0", "--out", str(d)).returncode == 0
+    hallucinated = htm(
+        "hallucinate", "--context", str(d / "context.png"), "--preset", "tiny", "--json", store=store
+    )
+    assert hallucinated.returncode == 0, hallucinated.stderr
+    nodes = json.loads(hallucinated.stdout)
+    assert cv2.imread(nodes["sheet"]) is not None and nodes["n_samples"] == 40
+    built = json.loads(
+        htm("build-graph", "--nodes", nodes["id"], "--preset", "tiny", "--json", store=store).stdout
+    )
+    assert built["nodes"] + built["rejected"] == 40
+    if built["rejected"]:
+        sheet = cv2.imread(built["rejected_sheet"])
+        assert sheet is not None and sheet.shape[0] == 64 * -(-built["rejected"] // 20)
+    else:
+        assert built["rejected_sheet"] is None
+    kept_all = htm(
+        "build-graph", "--nodes", nodes["id"], "--keep-implausible", "--preset", "tiny", "--json", store=store
+    )
+    everything = json.loads(kept_all.stdout)
+    assert everything["nodes"] == 40 and everything["rejected"] == 0 and everything["rejected_sheet"] is None
+    assert everything["id"] != built["id"]
