@@ -25,9 +25,11 @@ def write_images(group: h5py.Group, name: str, images: np.ndarray) -> None:
 
 
 def write_array(group: h5py.Group, name: str, array: np.ndarray) -> None:
+    """Floating-point arrays are stored as float32; magnitudes beyond its range become +-inf."""
     data = np.asarray(array)
     if data.dtype.kind == "f":
-        data = data.astype(np.float32)
+        with np.errstate(over="ignore"):
+            data = data.astype(np.float32)
     group.create_dataset(name, data=data)
 
 

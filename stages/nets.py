@@ -112,9 +112,7 @@ class CVAE(nn.Module):
     @torch.no_grad()
     def reconstruct(self, images: torch.Tensor, contexts: torch.Tensor) -> torch.Tensor:
         """decode(mean of q(z | x, c)) for images (B, 3, H, W), each with its own context image."""
-        h = self.context_encoder(contexts)
-        q_mu, _ = self.posterior(torch.cat([images, contexts], dim=1)).chunk(2, dim=1)
-        return self.decoder(q_mu, h, contexts)
+        return self._decode_posterior_mean(images, contexts, self.context_encoder(contexts))
 
     @torch.no_grad()
     def reencoding_error(self, images: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
@@ -122,8 +120,16 @@ class CVAE(nn.Module):
 
         Images the model can explain are reproduced almost exactly; malformed samples are not.
         """
-        contexts = context.expand(len(images), -1, -1, -1)
-        return ((self.reconstruct(images, contexts) - images) ** 2).flatten(1).sum(1)
+        n = len(images)
+        h = self.context_encoder(context).expand(n, -1)
+        recon = self._decode_posterior_mean(images, context.expand(n, -1, -1, -1), h)
+        return ((recon - images) ** 2).flatten(1).sum(1)
+
+    def _decode_posterior_mean(
+        self, images: torch.Tensor, contexts: torch.Tensor, h: torch.Tensor
+    ) -> torch.Tensor:
+        q_mu, _ = self.posterior(torch.cat([images, contexts], dim=1)).chunk(2, dim=1)
+        return self.decoder(q_mu, h, contexts)
 
     @torch.no_grad()
     def sample_batch(self, contexts: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
