@@ -54,7 +54,8 @@ def timed(fn: Callable[[], object]) -> tuple[object, float]:
 @torch.no_grad()
 def new_context_plan(
     cvae: CVAE, cpc: Connectivity, context: np.ndarray, start: np.ndarray, goal: np.ndarray, n: int
-) -> dict[str, float]:
+) -> tuple[dict[str, float], Planner]:
+    """The four parts' seconds for a plan in a new context, and the planner over the graph it built."""
     t: dict[str, float] = {}
     config = preset_config(HallucinateConfig, "quick", n_samples=n)
     samples, t["hallucinate"] = timed(lambda: to_uint8(draw_nodes(cvae, to_tensor(context[None]), config, 0)))
@@ -64,8 +65,7 @@ def new_context_plan(
     graph = Graph(samples[nodes.numpy()], context, z, scores)  # type: ignore[arg-type,index]
     planner = Planner(graph, cpc, "density", PlanConfig(), CPU)
     _, t["search"] = timed(lambda: planner.plan(start, goal))
-    t["nodes"] = len(nodes)
-    return t
+    return t, planner
 
 
 def plausible_embeddings(
@@ -95,14 +95,9 @@ def main() -> None:
     print(" ".join(f"{c:>11}" for c in columns))
     for n in args.samples:
         runs = [new_context_plan(cvae, cpc, context, start, goal, n) for _ in range(args.repeats)]
-        median = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
-        nodes = int(median.pop("nodes"))
-        samples = to_uint8(cvae.sample(to_tensor(context[None]), n))
-        z, _ = plausible_embeddings(cpc, samples, context)
-        graph = Graph(
-            np.zeros((len(z), size, size, 3), np.uint8), context, z, cpc.log_scores(z, z).detach().numpy()
-        )
-        planner = Planner(graph, cpc, "density", PlanConfig(), CPU)
+        median = {k: float(np.median([times[k] for times, _ in runs])) for k in runs[0][0]}
+        planner = runs[-1][1]
+        nodes = planner.size
         known = float(
             np.median([timed(lambda p=planner: p.plan(start, goal))[1] for _ in range(args.repeats)])
         )

@@ -149,9 +149,10 @@ def run_episode(
     for step in range(limits.max_steps):
         if domain.distance(episode.states[-1], task.goal) <= limits.threshold:
             break
-        if step and (step % limits.replan_every == 0 or stalled >= limits.stall_steps):
+        is_stalled = stalled >= limits.stall_steps
+        if step and (step % limits.replan_every == 0 or is_stalled):
             stuck_on = plan.nodes[follower.target]
-            if config.avoid_stalled and stalled >= limits.stall_steps and stuck_on < planner.size:
+            if config.avoid_stalled and is_stalled and stuck_on < planner.size:
                 episode.avoided.append(stuck_on)
             plan, stalled = replan(obs), 0
             last_target = follower.target

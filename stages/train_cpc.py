@@ -133,10 +133,14 @@ def choose_contexts(frames: Frames, config: CpcConfig, rng: np.random.Generator)
 
 
 def cpc_step(
-    model: Connectivity, frames: Frames, banks: Banks | None, config: CpcConfig, device: torch.device
+    model: Connectivity,
+    frames: Frames,
+    negatives: torch.Tensor | None,
+    plausibility_banks: Banks | None,
+    config: CpcConfig,
+    device: torch.device,
 ) -> Callable[[np.random.Generator, float], float]:
-    negatives = banks.samples if banks is not None and config.hallucinated_negatives else None
-    with_plausibility = banks is not None and config.plausibility_weight > 0
+    """InfoNCE with `negatives` (CVAE samples, or None), plus the plausibility loss when banks are given."""
 
     def step(rng: np.random.Generator, fraction: float) -> float:
         c = choose_contexts(frames, config, rng)
@@ -144,9 +148,8 @@ def cpc_step(
         G, P, _ = logits.shape
         labels = torch.arange(P, device=device).repeat(G)
         loss = F.cross_entropy(logits.reshape(G * P, -1), labels)
-        if with_plausibility:
-            assert banks is not None
-            bce = plausibility_loss(model, frames, banks, config.plausibility_samples, c, rng)
+        if plausibility_banks is not None:
+            bce = plausibility_loss(model, frames, plausibility_banks, config.plausibility_samples, c, rng)
             loss = loss + config.plausibility_weight * bce
         loss.backward()
         return float(loss.detach())
@@ -217,9 +220,11 @@ def train_cpc(
         banks = None
         if config.hallucinated_negatives or config.plausibility_weight > 0:
             banks = make_banks(cvae, frames, config, seed, device)
+        negatives = banks.samples if banks is not None and config.hallucinated_negatives else None
+        plausibility_banks = banks if config.plausibility_weight > 0 else None
         result = train(
             model,
-            cpc_step(model, frames, banks, config, device),
+            cpc_step(model, frames, negatives, plausibility_banks, config, device),
             epochs=config.epochs,
             batches_per_epoch=config.batches_per_epoch,
             lr=config.lr,
@@ -228,13 +233,14 @@ def train_cpc(
             label="train-cpc",
         )
         work.resumed = result.resumed_from_epoch > 0
-        negatives = banks.samples if banks is not None and config.hallucinated_negatives else None
         work.summary = {
             "accuracy": round(held_out_accuracy(model, frames, negatives, config, device), 4),
             "resumed_from_epoch": result.resumed_from_epoch,
         }
-        if banks is not None and config.plausibility_weight > 0:
-            work.summary |= set_plausibility_floor(model, frames, banks, config.plausibility_quantile)
+        if plausibility_banks is not None:
+            work.summary |= set_plausibility_floor(
+                model, frames, plausibility_banks, config.plausibility_quantile
+            )
 
         return model_writer(model, result)
 
