@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, dijkstra
+from scipy.sparse.csgraph import dijkstra
 from scipy.special import logsumexp
 
 WEIGHTS = ("density", "energy")
@@ -31,24 +31,30 @@ def edge_weights(log_scores: np.ndarray, weight: str) -> np.ndarray:
     raise ValueError(f"unknown edge weight {weight!r}; choose one of {', '.join(WEIGHTS)}")
 
 
-def _reaches(log_p: np.ndarray, start: int, goal: int, threshold: float) -> bool:
-    graph = csr_matrix(log_p >= threshold)
-    order = breadth_first_order(graph, start, directed=True, return_predecessors=False)
-    return bool(np.isin(goal, order))
-
-
 def connecting_threshold(log_p: np.ndarray, start: int, goal: int) -> float:
-    """The largest threshold on log p(i -> j) whose surviving edges still lead from start to goal."""
-    off_diagonal = log_p[~np.eye(len(log_p), dtype=bool)]
-    candidates = np.unique(off_diagonal[np.isfinite(off_diagonal)])
-    low, high = 0, len(candidates) - 1
-    while low < high:
-        mid = (low + high + 1) // 2
-        if _reaches(log_p, start, goal, candidates[mid]):
-            low = mid
-        else:
-            high = mid - 1
-    return float(candidates[low])
+    """The largest threshold on log p(i -> j) whose surviving edges still lead from start to goal: the
+    bottleneck of the widest path, found by Dijkstra with (max, min) in place of (min, +).
+
+    Self-transitions and non-finite scores are no edges; when start is the goal, the largest edge is
+    returned, and when no path exists, the smallest.
+    """
+    n = len(log_p)
+    edges = np.where(np.isfinite(log_p), log_p, -np.inf)
+    np.fill_diagonal(edges, -np.inf)
+    finite = edges[np.isfinite(edges)]
+    if start == goal:
+        return float(finite.max())
+    width = np.full(n, -np.inf)
+    width[start] = np.inf
+    open_nodes = np.ones(n, dtype=bool)
+    while True:
+        u = int(np.argmax(np.where(open_nodes, width, -np.inf)))
+        if not open_nodes[u] or width[u] == -np.inf:
+            return float(finite.min())
+        if u == goal:
+            return float(width[goal])
+        open_nodes[u] = False
+        np.maximum(width, np.minimum(edges[u], width[u]), out=width, where=open_nodes)
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order
 
 from stages.planning import connecting_threshold, edge_weights, normalised_log_scores, shortest_path
 
@@ -71,3 +73,36 @@ def test_pruning_with_slack_keeps_more_edges() -> None:
 def test_unknown_weight_is_rejected() -> None:
     with pytest.raises(ValueError, match="unknown edge weight"):
         edge_weights(np.zeros((2, 2)), "cosine")
+
+
+def bisected_threshold(log_p: np.ndarray, start: int, goal: int) -> float:
+    """The threshold as the earlier planner found it: a binary search over the edge values, with a
+    breadth-first search at every step."""
+    off_diagonal = log_p[~np.eye(len(log_p), dtype=bool)]
+    candidates = np.unique(off_diagonal[np.isfinite(off_diagonal)])
+
+    def reaches(threshold: float) -> bool:
+        graph = csr_matrix(log_p >= threshold)
+        return bool(np.isin(goal, breadth_first_order(graph, start, return_predecessors=False)))
+
+    low, high = 0, len(candidates) - 1
+    while low < high:
+        mid = (low + high + 1) // 2
+        low, high = (mid, high) if reaches(candidates[mid]) else (low, mid - 1)
+    return float(candidates[low])
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_widest_path_threshold_agrees_with_the_bisection(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 60))
+    scores = rng.normal(size=(n, n)) * rng.uniform(0.5, 10)
+    if seed % 3 == 0:
+        scores = scores.round(0)  # many equal edges
+    log_p = normalised_log_scores(scores)
+    start, goal = (int(i) for i in rng.integers(n, size=2))
+    if seed % 2:
+        edge = log_p[start, (start + 1) % n]
+        log_p[rng.random((n, n)) < 0.7] = -np.inf  # sparse: often no path at all
+        log_p[start, (start + 1) % n] = edge
+    assert connecting_threshold(log_p, start, goal) == bisected_threshold(log_p, start, goal)
