@@ -8,7 +8,16 @@ from typing import Annotated
 import typer
 
 from artifacts.errors import HtmError
-from htmcli.options import DomainOpt, ForceOpt, JsonOpt, PresetOpt, QuietOpt, SeedOpt, StoreOpt
+from htmcli.options import (
+    DomainOpt,
+    ForceOpt,
+    JsonOpt,
+    PresetOpt,
+    QuietOpt,
+    SeedOpt,
+    StoreOpt,
+    WorkersOpt,
+)
 from htmcli.session import Session
 from stages.config import CollectConfig, field_help, preset_config
 from stages.domains import make_domain
@@ -28,6 +37,7 @@ def collect_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    workers: WorkersOpt = None,
 ) -> None:
     """Collect random-action trajectories over many contexts. Writes a `dataset` artifact (images, actions,
     simulator states, one context image and the domain parameters per context). Resumes after a kill."""
@@ -37,7 +47,9 @@ def collect_command(
     )
     from stages.collect import collect
 
-    session.emit(collect(session.store, _checked_domain(domain), config, seed, force))
+    if workers is not None and workers < 1:
+        raise HtmError(f"--workers must be at least 1, got {workers}")
+    session.emit(collect(session.store, _checked_domain(domain), config, seed, force, workers))
 
 
 def _checked_domain(name: str) -> str:

@@ -18,10 +18,12 @@ from htmcli.options import (
     ForceOpt,
     InverseRef,
     JsonOpt,
+    PrecisionOpt,
     PresetOpt,
     QuietOpt,
     SeedOpt,
     StoreOpt,
+    WorkersOpt,
 )
 from htmcli.planning import (
     AvoidStalled,
@@ -42,6 +44,7 @@ from htmcli.session import Session, device
 from stages import progress
 from stages.config import EvaluateConfig, field_help, preset_config
 from stages.pipeline import Pipeline, cached_run, run_pipeline
+from stages.precision import resolve as resolve_precision
 from stages.tasks import held_out_tasks, read_tasks
 
 TaskFile = Annotated[Path | None, typer.Option(help="Run these tasks instead of the held-out test tasks.")]
@@ -73,10 +76,12 @@ def evaluate_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    precision: PrecisionOpt = "auto",
 ) -> None:
     """Run HTM on held-out tasks (or a task file) and report success rate, mean final distance, mean steps
     and plan fidelity, feasibility and completeness. Reads the three models; writes an `evaluation`."""
     session = Session.open(store, json_out, quiet)
+    dev = device(device_name)
     config = preset_config(EvaluateConfig, preset, n_tasks=tasks)
     task_list = read_tasks(task_file) if task_file else held_out_tasks(domain, config.n_tasks)
     if not task_list:
@@ -96,10 +101,11 @@ def evaluate_command(
         lookahead=lookahead,
         reach_margin=reach_margin,
         avoid_stalled=avoid_stalled,
+        precision=resolve_precision(precision, dev.type),
     )
     from stages.evaluate import evaluate
 
-    session.emit(evaluate(session.store, task_list, models, settings, device(device_name), force))
+    session.emit(evaluate(session.store, task_list, models, settings, dev, force))
 
 
 def run_command(
@@ -112,15 +118,20 @@ def run_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    precision: PrecisionOpt = "auto",
+    workers: WorkersOpt = None,
 ) -> None:
     """Run every stage in order (collect, train-cvae, train-cpc, train-inverse, then evaluate on held-out
     tasks), reusing cached artifacts. Prints the evaluation; `--json` adds every stage's result."""
     session = Session.open(store, json_out, quiet)
     started = time.perf_counter()
-    pipeline = Pipeline.of(domain, preset, seed, tasks)
+    if workers is not None and workers < 1:
+        raise HtmError(f"--workers must be at least 1, got {workers}")
+    dev = device(device_name)
+    pipeline = Pipeline.of(domain, preset, seed, tasks, resolve_precision(precision, dev.type))
     outcomes = None if force else cached_run(session.store, pipeline)
     if outcomes is None:
-        outcomes = run_pipeline(session.store, pipeline, device(device_name), force)
+        outcomes = run_pipeline(session.store, pipeline, dev, force, workers)
     else:
         progress.log("run: every stage is cached")
     evaluation = outcomes["evaluate"]

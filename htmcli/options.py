@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from stages.config import PRESETS
+from stages.config import PRESETS, CvaeConfig, field_help
 
 StoreOpt = Annotated[
     Path | None,
@@ -22,6 +22,13 @@ PresetOpt = Annotated[
 ]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars or messages on stderr.")]
 DomainOpt = Annotated[str, typer.Option("--domain", help="Simulated domain.")]
+PrecisionOpt = Annotated[str, typer.Option("--precision", help=field_help(CvaeConfig, "precision"))]
+WorkersOpt = Annotated[
+    int | None,
+    typer.Option(
+        "--workers", help="Collection processes, each with its own renderer [default: one per core]."
+    ),
+]
 
 
 def ref_option(kind: str) -> object:

@@ -20,6 +20,7 @@ from htmcli.options import (
     InverseRef,
     JsonOpt,
     NodesRef,
+    PrecisionOpt,
     PresetOpt,
     QuietOpt,
     SeedOpt,
@@ -37,6 +38,7 @@ from stages.config import (
 from stages.domains import make_domain
 from stages.images import contact_sheet, load_image, save_png
 from stages.planning import WEIGHTS
+from stages.precision import resolve as resolve_precision
 from stages.specs import Models, PlanningSettings
 from stages.tasks import read_tasks
 
@@ -106,13 +108,14 @@ def hallucinate_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    precision: PrecisionOpt = "auto",
 ) -> None:
     """Sample N images of possible states in a new context from the CVAE. Reads a `cvae` and the context
     image; writes a `nodes` artifact and a PNG contact sheet of the samples beside it."""
     session = Session.open(store, json_out, quiet)
     cvae_info = session.resolve(cvae, "cvae")
     image = domain_image(context, "context", cvae_info.domain)
-    config = preset_config(HallucinateConfig, preset, n_samples=samples)
+    config = preset_config(HallucinateConfig, preset, n_samples=samples, precision=precision)
     from stages.hallucinate import hallucinate
 
     outcome = hallucinate(session.store, cvae_info, image, config, seed, device(device_name), force)
@@ -187,6 +190,7 @@ def plan_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    precision: PrecisionOpt = "auto",
 ) -> None:
     """Plan from a start image to a goal image in the context shown by a context image: hallucinate, build
     the graph (both cached per context), add start and goal, search. Reads a `cvae` and a `connectivity`
@@ -198,6 +202,7 @@ def plan_command(
         role: domain_image(p, role, cvae_info.domain)
         for role, p in (("context", context), ("start", start), ("goal", goal))
     }
+    dev = device(device_name)
     settings = planning_settings(
         preset,
         seed,
@@ -206,8 +211,8 @@ def plan_command(
         reject_implausible=reject_implausible,
         prune=prune,
         prune_slack=slack,
+        precision=resolve_precision(precision, dev.type),
     )
-    dev = device(device_name)
     from stages.plan import plan_stage, prepare_graph, strip_path, write_plan_gif
 
     nodes, graph = prepare_graph(
@@ -265,11 +270,13 @@ def execute_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    precision: PrecisionOpt = "auto",
 ) -> None:
     """Plan and follow the plan in the simulator, closed loop: the inverse model drives towards the waypoint,
     which advances as the energy model judges it reached; replans every r steps and when stuck. Reads the
     three models; writes an `execution` artifact, an MP4 of each trajectory and a PNG of its first plan."""
     session = Session.open(store, json_out, quiet)
+    dev = device(device_name)
     tasks = read_tasks(task)
     models = resolve_models(session, cvae, connectivity, inverse, tasks[0].domain)
     settings = planning_settings(
@@ -286,10 +293,11 @@ def execute_command(
         lookahead=lookahead,
         reach_margin=reach_margin,
         avoid_stalled=avoid_stalled,
+        precision=resolve_precision(precision, dev.type),
     )
     from stages.execute import execute, media_paths
 
-    outcome = execute(session.store, tasks, models, settings, device(device_name), force)
+    outcome = execute(session.store, tasks, models, settings, dev, force)
     video, plan_png = media_paths(outcome.info, 0)
     session.emit(outcome, video=video, plan_strip=plan_png)
 

@@ -13,6 +13,7 @@ from htmcli.options import (
     DeviceOpt,
     ForceOpt,
     JsonOpt,
+    PrecisionOpt,
     PresetOpt,
     QuietOpt,
     SeedOpt,
@@ -40,6 +41,7 @@ def train_cvae_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    precision: PrecisionOpt = "auto",
 ) -> None:
     """Train the conditional VAE p(o | c). Reads a `dataset`; writes a `cvae` artifact. Resumes from the
     last finished epoch after a kill."""
@@ -53,6 +55,7 @@ def train_cvae_command(
         image_size=image_size,
         latent_dim=latent_dim,
         sigma=sigma,
+        precision=precision,
     )
     from stages.train_cvae import train_cvae
 
@@ -77,6 +80,7 @@ def train_cpc_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    precision: PrecisionOpt = "auto",
 ) -> None:
     """Train the CPC connectivity model f(o, o') = exp(z'^T W z). Reads a `dataset` and a `cvae` (its
     samples are extra negatives); writes a `connectivity` artifact."""
@@ -100,6 +104,7 @@ def train_cpc_command(
         init_from_cvae=init_from_cvae,
         plausibility_weight=plausibility_weight,
         plausibility_quantile=plausibility_quantile,
+        precision=precision,
     )
     from stages.train_cpc import train_cpc
 
@@ -118,13 +123,19 @@ def train_inverse_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    precision: PrecisionOpt = "auto",
 ) -> None:
     """Train the inverse model a = pi(o, o_target, c) on real frames. Reads a `dataset`; writes an
     `inverse` artifact."""
     session = Session.open(store, json_out, quiet)
     data = session.resolve(dataset, "dataset")
     config = preset_config(
-        InverseConfig, preset, epochs=epochs, batches_per_epoch=batches_per_epoch, max_k=max_k
+        InverseConfig,
+        preset,
+        epochs=epochs,
+        batches_per_epoch=batches_per_epoch,
+        max_k=max_k,
+        precision=precision,
     )
     from stages.train_inverse import train_inverse
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -63,25 +66,33 @@ def _load_context(path: Path) -> ContextData:
         return ContextData(**{name: f[name] for name in f.files})
 
 
+def default_workers() -> int:
+    return os.cpu_count() or 1
+
+
 def collect(
-    store: Store, domain_name: str, config: CollectConfig, seed: int, force: bool = False
+    store: Store,
+    domain_name: str,
+    config: CollectConfig,
+    seed: int,
+    force: bool = False,
+    workers: int | None = None,
 ) -> StageOutcome:
+    """Every context's trajectories, spread over `workers` processes (default: one per core). Each context
+    draws from its own random stream, so the artifact is the same for any number of workers."""
     spec = collect_spec(domain_name, config, seed)
 
     def compute(work: Work) -> Writer:
-        domain = make_domain(domain_name)
-        done = [i for i in range(config.n_contexts) if _context_file(work.work_dir, i).exists()]
-        if done:
+        pending = [i for i in range(config.n_contexts) if not _context_file(work.work_dir, i).exists()]
+        if len(pending) < config.n_contexts:
             work.resumed = True
-            progress.log(f"collect: resuming after {len(done)} of {config.n_contexts} finished contexts")
-        with progress.bar("collect", config.n_contexts - len(done)) as advance:
-            for i in range(config.n_contexts):
-                if not _context_file(work.work_dir, i).exists():
-                    _save_context(
-                        _context_file(work.work_dir, i), collect_context(domain, config, context_rng(seed, i))
-                    )
-                    advance()
+            finished = config.n_contexts - len(pending)
+            progress.log(f"collect: resuming after {finished} of {config.n_contexts} finished contexts")
+        with progress.bar("collect", len(pending)) as advance:
+            for _ in _collect_contexts(domain_name, config, seed, work.work_dir, pending, workers):
+                advance()
         parts = [_load_context(_context_file(work.work_dir, i)) for i in range(config.n_contexts)]
+        domain = make_domain(domain_name)
         metadata = domain_metadata(domain)
         domain.close()
         n_frames = sum(p.observations.shape[0] * p.observations.shape[1] for p in parts)
@@ -89,6 +100,55 @@ def collect(
         return lambda f: _write_dataset(f, parts, metadata)
 
     return run_stage(store, spec, compute, force=force)
+
+
+def _collect_contexts(
+    domain_name: str,
+    config: CollectConfig,
+    seed: int,
+    work_dir: Path,
+    indices: list[int],
+    workers: int | None,
+) -> Iterator[int]:
+    """Collects and saves each listed context, yielding its index when its file is written."""
+    workers = min(workers or default_workers(), len(indices))
+    if workers <= 1:
+        domain = make_domain(domain_name)
+        try:
+            for i in indices:
+                yield _save_collected(domain, i, config, seed, work_dir)
+        finally:
+            domain.close()
+        return
+    # Each worker process opens its own renderer; spawn (not fork) so none inherits an OpenGL context.
+    with ProcessPoolExecutor(
+        workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=_start_worker,
+        initargs=(domain_name,),
+    ) as pool:
+        futures = [pool.submit(_worker_collect, i, config, seed, work_dir) for i in indices]
+        for future in as_completed(futures):
+            yield future.result()
+
+
+_worker_domain: Domain | None = None
+
+
+def _start_worker(domain_name: str) -> None:
+    global _worker_domain
+    _worker_domain = make_domain(domain_name)
+
+
+def _worker_collect(index: int, config: CollectConfig, seed: int, work_dir: Path) -> int:
+    assert _worker_domain is not None
+    return _save_collected(_worker_domain, index, config, seed, work_dir)
+
+
+def _save_collected(domain: Domain, index: int, config: CollectConfig, seed: int, work_dir: Path) -> int:
+    data = collect_context(domain, config, context_rng(seed, index))
+    _save_context(_context_file(work_dir, index), data)
+    return index
 
 
 def domain_metadata(domain: Domain) -> dict[str, object]:

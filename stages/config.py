@@ -50,6 +50,9 @@ class CvaeConfig:
     """Fraction of training over which the KL weight ramps from 0 to 1."""
     free_bits: float = 0.5
     """Nats per latent dimension (batch mean) the KL term leaves unpenalised during the warm-up."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)
@@ -89,6 +92,9 @@ class CpcConfig:
     """Reconstructions and as many prior samples per context and update for the plausibility loss."""
     plausibility_quantile: float = 0.05
     """A node is implausible when it scores below this quantile of held-out reconstructions of real frames."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)
@@ -107,6 +113,9 @@ class InverseConfig:
     """Adam learning rate (a faster rate leaves the network stuck at predicting no motion)."""
     max_k: int = 8
     """Targets lie 1..max_k steps ahead; the label is the summed displacement, clipped to the action range."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)
@@ -115,6 +124,9 @@ class HallucinateConfig:
     """Images hallucinated from the CVAE for the new context (the nodes of the graph)."""
     oversample: float = 1.5
     """Draw this many times n_samples and keep those the CVAE re-encodes best (1 keeps every sample)."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)
@@ -201,7 +213,12 @@ def preset_config(cls: type[C], preset: str, **overrides: Any) -> C:
 
 
 def as_params(config: Any) -> dict[str, Any]:
-    return {name: list(v) if isinstance(v, tuple) else v for name, v in dataclasses.asdict(config).items()}
+    """A config as cache-key parameters. A `precision` of fp32 is left out: float32 is the arithmetic of
+    the stages from before precision was a setting, so their keys (and a store made then) stay valid."""
+    params = {name: list(v) if isinstance(v, tuple) else v for name, v in dataclasses.asdict(config).items()}
+    if params.get("precision") == "fp32":
+        del params["precision"]
+    return params
 
 
 def from_params(cls: type[C], params: dict[str, Any]) -> C:

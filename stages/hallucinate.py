@@ -13,6 +13,7 @@ from stages.config import HallucinateConfig, as_params
 from stages.images import resize
 from stages.models import load_cvae
 from stages.nets import CVAE, to_tensor, to_uint8
+from stages.precision import autocast, resolved
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 
 VERSION = 2
@@ -27,10 +28,12 @@ def draw_nodes(cvae: CVAE, context: torch.Tensor, config: HallucinateConfig, see
     """n_samples images of p(o | c); with oversampling, the ones the CVAE itself explains best."""
     generator = torch.Generator(device=context.device).manual_seed(seed)
     drawn = max(config.n_samples, round(config.n_samples * config.oversample))
-    samples = cvae.sample(context, drawn, generator)
-    if drawn == config.n_samples:
-        return samples
-    keep = torch.argsort(cvae.reencoding_error(samples, context))[: config.n_samples]
+    with autocast(config.precision, context.device):
+        samples = cvae.sample(context, drawn, generator).float()
+        if drawn == config.n_samples:
+            return samples
+        errors = cvae.reencoding_error(samples, context)
+    keep = torch.argsort(errors)[: config.n_samples]
     return samples[keep.sort().values]
 
 
@@ -43,6 +46,7 @@ def hallucinate(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
+    config = resolved(config, device.type)
     cvae = load_cvae(cvae_info, device)
     context = model_context(context_image, cvae.hparams["image_size"])
     spec = StageSpec(

@@ -88,13 +88,14 @@ class CVAE(nn.Module):
     def losses(
         self, obs: torch.Tensor, context: torch.Tensor, sigma: float
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Per-image Gaussian NLL (up to a constant) and KL(q || prior) per image and latent dimension."""
+        """Per-image Gaussian NLL (up to a constant) and KL(q || prior) per image and latent dimension,
+        in float32 also when the networks run under autocast."""
         h = self.context_encoder(context)
-        q_mu, q_logvar = self.posterior(torch.cat([obs, context], dim=1)).chunk(2, dim=1)
-        p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
+        q_mu, q_logvar = self.posterior(torch.cat([obs, context], dim=1)).float().chunk(2, dim=1)
+        p_mu, p_logvar = self.prior(h).float().chunk(2, dim=1)
         q_logvar, p_logvar = q_logvar.clamp(*LOGVAR_RANGE), p_logvar.clamp(*LOGVAR_RANGE)
         z = q_mu + torch.randn_like(q_mu) * (0.5 * q_logvar).exp()
-        recon = self.decoder(z, h, context)
+        recon = self.decoder(z, h, context).float()
         nll = ((recon - obs) ** 2).flatten(1).sum(1) / (2 * sigma**2)
         kl = 0.5 * (p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu) ** 2) / p_logvar.exp() - 1)
         return nll, kl
@@ -122,7 +123,7 @@ class CVAE(nn.Module):
         """
         n = len(images)
         h = self.context_encoder(context).expand(n, -1)
-        recon = self._decode_posterior_mean(images, context.expand(n, -1, -1, -1), h)
+        recon = self._decode_posterior_mean(images, context.expand(n, -1, -1, -1), h).float()
         return ((recon - images) ** 2).flatten(1).sum(1)
 
     def _decode_posterior_mean(

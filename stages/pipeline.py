@@ -50,11 +50,14 @@ class Pipeline:
     n_tasks: int
 
     @classmethod
-    def of(cls, domain: str, preset: str, seed: int, n_tasks: int | None) -> Pipeline:
+    def of(
+        cls, domain: str, preset: str, seed: int, n_tasks: int | None, precision: str = "fp32"
+    ) -> Pipeline:
+        """`precision` is a resolved one (`fp32` or `bf16`; see `stages.precision.resolve`)."""
         if domain not in domain_names():
             raise HtmError(f"unknown domain {domain!r}; known: {', '.join(domain_names())}")
         settings = PlanningSettings(
-            hallucinate=preset_config(HallucinateConfig, preset),
+            hallucinate=preset_config(HallucinateConfig, preset, precision=precision),
             graph=preset_config(GraphConfig, preset),
             plan=preset_config(PlanConfig, preset),
             execute=preset_config(ExecuteConfig, preset),
@@ -64,9 +67,9 @@ class Pipeline:
             domain,
             seed,
             preset_config(CollectConfig, preset),
-            preset_config(CvaeConfig, preset),
-            preset_config(CpcConfig, preset),
-            preset_config(InverseConfig, preset),
+            preset_config(CvaeConfig, preset, precision=precision),
+            preset_config(CpcConfig, preset, precision=precision),
+            preset_config(InverseConfig, preset, precision=precision),
             settings,
             preset_config(EvaluateConfig, preset, n_tasks=n_tasks).n_tasks,
         )
@@ -104,7 +107,11 @@ def cached_run(store: Store, pipeline: Pipeline) -> dict[str, StageOutcome] | No
 
 
 def run_pipeline(
-    store: Store, pipeline: Pipeline, device: torch.device, force: bool = False
+    store: Store,
+    pipeline: Pipeline,
+    device: torch.device,
+    force: bool = False,
+    workers: int | None = None,
 ) -> dict[str, StageOutcome]:
     from stages.collect import collect
     from stages.evaluate import evaluate
@@ -113,7 +120,7 @@ def run_pipeline(
     from stages.train_inverse import train_inverse
 
     p = pipeline
-    out: dict[str, StageOutcome] = {"collect": collect(store, p.domain, p.collect, p.seed, force)}
+    out: dict[str, StageOutcome] = {"collect": collect(store, p.domain, p.collect, p.seed, force, workers)}
     dataset = out["collect"].info
     out["train-cvae"] = train_cvae(store, dataset, p.cvae, p.seed, device, force)
     out["train-cpc"] = train_cpc(store, dataset, out["train-cvae"].info, p.cpc, p.seed, device, force)

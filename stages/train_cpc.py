@@ -16,6 +16,7 @@ from stages.config import CpcConfig
 from stages.data import Frames, float_images, load_frames
 from stages.models import load_cvae
 from stages.nets import CVAE, Connectivity
+from stages.precision import autocast, full_precision, prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import cpc_spec
 from stages.training import model_writer, train
@@ -104,10 +105,11 @@ def contrastive_logits(
     images = float_images(torch.cat(parts), device)
     counts = [P, P, M] + ([H] if H else [])
     contexts = float_images(torch.cat([frames.contexts[np.repeat(c, n)] for n in counts]), device)
-    z = model.embed(images, contexts)
+    z = model.embed(images, contexts).float()
     chunks = torch.split(z, [G * n for n in counts])
     anchors, *candidates = (chunk.view(G, -1, chunk.shape[-1]) for chunk in chunks)
-    return torch.einsum("gpz,gqz->gpq", anchors @ model.W.T, torch.cat(candidates, dim=1))
+    with full_precision(device):
+        return torch.einsum("gpz,gqz->gpq", anchors @ model.W.T, torch.cat(candidates, dim=1))
 
 
 def plausibility_loss(
@@ -121,7 +123,7 @@ def plausibility_loss(
     device = model.W.device
     images = float_images(torch.cat([real, fake]), device)
     contexts = float_images(frames.contexts[np.tile(cc, 2)], device)
-    logits = model.plausibility(model.embed(images, contexts))
+    logits = model.plausibility(model.embed(images, contexts)).float()
     labels = torch.cat([torch.ones(len(cc)), torch.zeros(len(cc))]).to(device)
     return F.binary_cross_entropy_with_logits(logits, labels)
 
@@ -139,10 +141,10 @@ def cpc_step(
     plausibility_banks: Banks | None,
     config: CpcConfig,
     device: torch.device,
-) -> Callable[[np.random.Generator, float], float]:
+) -> Callable[[np.random.Generator, float], torch.Tensor]:
     """InfoNCE with `negatives` (CVAE samples, or None), plus the plausibility loss when banks are given."""
 
-    def step(rng: np.random.Generator, fraction: float) -> float:
+    def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         c = choose_contexts(frames, config, rng)
         logits = contrastive_logits(model, frames, negatives, config, rng, device, c)
         G, P, _ = logits.shape
@@ -151,8 +153,7 @@ def cpc_step(
         if plausibility_banks is not None:
             bce = plausibility_loss(model, frames, plausibility_banks, config.plausibility_samples, c, rng)
             loss = loss + config.plausibility_weight * bce
-        loss.backward()
-        return float(loss.detach())
+        return loss
 
     return step
 
@@ -203,6 +204,7 @@ def train_cpc(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
+    config = resolved(config, device.type)
     spec = cpc_spec(dataset, cvae_info, config, seed)
 
     def compute(work: Work) -> Writer:
@@ -217,9 +219,11 @@ def train_cpc(
         model = Connectivity(config.image_size, config.z_dim, config.channels).to(device)
         if config.init_from_cvae and tuple(cvae.hparams["channels"]) == config.channels:
             model.init_encoder_from(cvae)
+        prepare(model, config.precision)
         banks = None
         if config.hallucinated_negatives or config.plausibility_weight > 0:
-            banks = make_banks(cvae, frames, config, seed, device)
+            with autocast(config.precision, device):
+                banks = make_banks(cvae, frames, config, seed, device)
         negatives = banks.samples if banks is not None and config.hallucinated_negatives else None
         plausibility_banks = banks if config.plausibility_weight > 0 else None
         result = train(
@@ -231,6 +235,7 @@ def train_cpc(
             seed=seed,
             work_dir=work.work_dir,
             label="train-cpc",
+            precision=config.precision,
         )
         work.resumed = result.resumed_from_epoch > 0
         work.summary = {

@@ -11,6 +11,7 @@ from artifacts.store import ArtifactInfo, Store
 from stages.config import CvaeConfig
 from stages.data import Frames, float_images, load_frames
 from stages.nets import CVAE
+from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import cvae_spec
 from stages.training import model_writer, train
@@ -18,11 +19,11 @@ from stages.training import model_writer, train
 
 def cvae_step(
     model: CVAE, frames: Frames, config: CvaeConfig, device: torch.device
-) -> Callable[[np.random.Generator, float], float]:
+) -> Callable[[np.random.Generator, float], torch.Tensor]:
     """One update's loss: Gaussian NLL plus KL; during `kl_warmup` the KL weight ramps up from 0 and
     `free_bits` per dimension go unpenalised, so the decoder learns to use z before the prior pulls on it."""
 
-    def step(rng: np.random.Generator, fraction: float) -> float:
+    def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         c, j, t, _ = frames.sample_index(rng, config.batch_size, max_ahead=1)
         obs = float_images(frames.observations[c, j, t], device)
         context = float_images(frames.contexts[c], device)
@@ -30,9 +31,7 @@ def cvae_step(
         warming = fraction < config.kl_warmup
         beta = fraction / config.kl_warmup if warming else 1.0
         free = config.free_bits if warming else 0.0
-        loss = nll.mean() + beta * kl.mean(0).clamp(min=free).sum()
-        loss.backward()
-        return float(loss.detach())
+        return nll.mean() + beta * kl.mean(0).clamp(min=free).sum()
 
     return step
 
@@ -60,12 +59,15 @@ def train_cvae(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
+    config = resolved(config, device.type)
     spec = cvae_spec(dataset, config, seed)
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size)
         torch.manual_seed(seed)
-        model = CVAE(config.image_size, config.latent_dim, config.channels).to(device)
+        model = prepare(
+            CVAE(config.image_size, config.latent_dim, config.channels).to(device), config.precision
+        )
         result = train(
             model,
             cvae_step(model, frames, config, device),
@@ -75,6 +77,7 @@ def train_cvae(
             seed=seed,
             work_dir=work.work_dir,
             label="train-cvae",
+            precision=config.precision,
         )
         work.resumed = result.resumed_from_epoch > 0
         work.summary = {

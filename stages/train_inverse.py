@@ -11,6 +11,7 @@ from artifacts.store import ArtifactInfo, Store
 from stages.config import InverseConfig
 from stages.data import Frames, float_images, load_frames
 from stages.nets import InverseModel
+from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import inverse_spec
 from stages.training import model_writer, train
@@ -39,14 +40,12 @@ def inverse_batch(
 
 def inverse_step(
     model: InverseModel, frames: Frames, config: InverseConfig, device: torch.device
-) -> Callable[[np.random.Generator, float], float]:
+) -> Callable[[np.random.Generator, float], torch.Tensor]:
     bound = model.action_bound
 
-    def step(rng: np.random.Generator, fraction: float) -> float:
+    def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         obs, target, context, label = inverse_batch(frames, config, rng, config.batch_size, bound, device)
-        loss = ((model(obs, target, context) - label) ** 2).mean() / bound**2
-        loss.backward()
-        return float(loss.detach())
+        return ((model(obs, target, context).float() - label) ** 2).mean() / bound**2
 
     return step
 
@@ -68,15 +67,15 @@ def train_inverse(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
+    config = resolved(config, device.type)
     spec = inverse_spec(dataset, config, seed)
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size)
         meta = frames.metadata
         torch.manual_seed(seed)
-        model = InverseModel(config.image_size, config.channels, meta["action_dim"], meta["action_bound"]).to(
-            device
-        )
+        model = InverseModel(config.image_size, config.channels, meta["action_dim"], meta["action_bound"])
+        prepare(model.to(device), config.precision)
         result = train(
             model,
             inverse_step(model, frames, config, device),
@@ -86,6 +85,7 @@ def train_inverse(
             seed=seed,
             work_dir=work.work_dir,
             label="train-inverse",
+            precision=config.precision,
         )
         work.resumed = result.resumed_from_epoch > 0
         work.summary = {

@@ -13,6 +13,7 @@ import torch
 
 from artifacts.h5io import write_array, write_module
 from stages import progress
+from stages.precision import autocast
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -42,7 +43,7 @@ def _save(path: Path, state: dict) -> None:
 
 def train(
     model: torch.nn.Module,
-    step: Callable[[np.random.Generator, float], float],
+    step: Callable[[np.random.Generator, float], torch.Tensor],
     *,
     epochs: int,
     batches_per_epoch: int,
@@ -50,12 +51,15 @@ def train(
     seed: int,
     work_dir: Path,
     label: str,
+    precision: str = "fp32",
 ) -> TrainResult:
-    """Run `step(rng, progress_fraction) -> loss` after zeroing grads, then an Adam update, epoch by epoch.
+    """Compute `step(rng, progress_fraction) -> loss` under the precision's autocast, then backpropagate
+    it and take an Adam update, epoch by epoch.
 
     Everything needed to continue (weights, optimizer, numpy and torch RNG states, losses) is saved in
     `work_dir` after each epoch; a later call with the same `work_dir` continues from there.
     """
+    device = next(model.parameters()).device
     optimizer = torch.optim.Adam(model.parameters(), lr=lr)
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
@@ -80,8 +84,11 @@ def train(
             running = 0.0
             for batch in range(batches_per_epoch):
                 optimizer.zero_grad(set_to_none=True)
-                loss = step(rng, (epoch * batches_per_epoch + batch) / total)
+                with autocast(precision, device):
+                    loss_tensor = step(rng, (epoch * batches_per_epoch + batch) / total)
+                loss_tensor.backward()
                 optimizer.step()
+                loss = float(loss_tensor.detach())
                 running += loss
                 advance(epoch=f"{epoch + 1}/{epochs}", loss=f"{loss:.3g}")
             result.epoch_losses.append(running / batches_per_epoch)

@@ -1,0 +1,156 @@
+"""How fast this machine runs HTM's parts, in one run: matrix-product peak, training steps and sampling in
+each precision, plan latency, and collection with 1 and N workers.
+
+    python benchmarks/throughput.py [--parts matmul train sample plan collect] [--steps 20] [--workers N]
+
+Networks have the quick preset's widths and random weights (they cost the same to run as trained ones);
+training data is random frames of the quick preset's sizes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from stages.config import CollectConfig, CpcConfig, CvaeConfig, HallucinateConfig, InverseConfig, preset_config
+from stages.data import Frames
+from stages.nets import CVAE, Connectivity, InverseModel
+from stages.precision import autocast, cpu_has_fast_bf16, prepare
+from stages.train_cpc import Banks, cpc_step
+from stages.train_cvae import cvae_step
+from stages.train_inverse import inverse_step
+
+CPU = torch.device("cpu")
+PRECISIONS = ("fp32", "bf16")
+PARTS = ("matmul", "train", "sample", "plan", "collect")
+
+
+def cpu_model() -> str:
+    for line in Path("/proc/cpuinfo").read_text().splitlines() if Path("/proc/cpuinfo").exists() else []:
+        if line.startswith("model name"):
+            return line.split(":", 1)[1].strip()
+    return platform.processor() or "unknown CPU"
+
+
+def median_seconds(fn: Callable[[], object], repeats: int, warmup: int = 2) -> float:
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def matmul_peak(size: int = 2048, repeats: int = 10) -> None:
+    for dtype in (torch.float32, torch.bfloat16):
+        a, b = torch.randn(size, size, dtype=dtype), torch.randn(size, size, dtype=dtype)
+        seconds = median_seconds(lambda a=a, b=b: a @ b, repeats)
+        print(f"matmul {size}x{size} {str(dtype).removeprefix('torch.'):9s} {2 * size**3 / seconds / 1e9:8.0f} GFLOP/s")
+
+
+def random_frames(config: CollectConfig, image_size: int) -> Frames:
+    rng = np.random.default_rng(0)
+    shape = (config.n_contexts, config.n_trajectories, config.trajectory_length + 1, 3, image_size, image_size)
+    observations = torch.from_numpy(rng.integers(0, 256, shape, dtype=np.uint8))
+    contexts = torch.from_numpy(rng.integers(0, 256, (config.n_contexts, 3, image_size, image_size), dtype=np.uint8))
+    actions = torch.from_numpy(rng.uniform(-1, 1, shape[:2] + (config.trajectory_length, 2)).astype(np.float32))
+    return Frames(observations, contexts, actions, {"action_dim": 2, "action_bound": 1.0})
+
+
+def steps_per_second(
+    model: torch.nn.Module, step: Callable[[np.random.Generator, float], torch.Tensor], precision: str, steps: int
+) -> float:
+    """Updates per second of one training loop's step, as `stages.training.train` runs it."""
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-4)
+    rng = np.random.default_rng(0)
+
+    def update() -> None:
+        optimizer.zero_grad(set_to_none=True)
+        with autocast(precision, CPU):
+            loss = step(rng, 0.5)
+        loss.backward()
+        optimizer.step()
+
+    for _ in range(3):
+        update()
+    start = time.perf_counter()
+    for _ in range(steps):
+        update()
+    return steps / (time.perf_counter() - start)
+
+
+def training_throughput(steps: int) -> None:
+    frames = random_frames(preset_config(CollectConfig, "quick"), 32)
+    cvae_cfg = preset_config(CvaeConfig, "quick")
+    cpc_cfg = preset_config(CpcConfig, "quick")
+    inv_cfg = preset_config(InverseConfig, "quick")
+    C = frames.n_contexts
+    bank = frames.observations[:, 0, :, :, :, :].clone()
+    banks = Banks(bank, bank.flip(1), bank[:, :16])
+    cpc_images = cpc_cfg.contexts_per_batch * (
+        2 * cpc_cfg.anchors_per_context + cpc_cfg.negatives + cpc_cfg.hallucinated_negatives
+        + 2 * cpc_cfg.plausibility_samples
+    )
+    del C
+    for precision in PRECISIONS:
+        torch.manual_seed(0)
+        cvae = prepare(CVAE(32, cvae_cfg.latent_dim, cvae_cfg.channels), precision)
+        rate = steps_per_second(cvae, cvae_step(cvae, frames, cvae_cfg, CPU), precision, steps)
+        print(f"train-cvae    {precision}  {rate * cvae_cfg.batch_size:7.0f} images/s  ({rate:.1f} updates/s)")
+        cpc = prepare(Connectivity(32, cpc_cfg.z_dim, cpc_cfg.channels), precision)
+        rate = steps_per_second(cpc, cpc_step(cpc, frames, bank, banks, cpc_cfg, CPU), precision, steps)
+        print(f"train-cpc     {precision}  {rate * cpc_images:7.0f} images/s  ({rate:.1f} updates/s)")
+        inv = prepare(InverseModel(32, inv_cfg.channels, 2, 1.0), precision)
+        rate = steps_per_second(inv, inverse_step(inv, frames, inv_cfg, CPU), precision, steps)
+        print(f"train-inverse {precision}  {rate * inv_cfg.batch_size:7.0f} images/s  ({rate:.1f} updates/s)")
+
+
+@torch.no_grad()
+def sampling_throughput(repeats: int) -> None:
+    cvae_cfg = preset_config(CvaeConfig, "quick")
+    n = round(preset_config(HallucinateConfig, "quick").n_samples * preset_config(HallucinateConfig, "quick").oversample)
+    context = torch.rand(1, 3, 32, 32)
+    for precision in PRECISIONS:
+        cvae = prepare(CVAE(32, cvae_cfg.latent_dim, cvae_cfg.channels).eval(), precision)
+
+        def sample(cvae: CVAE = cvae, precision: str = precision) -> None:
+            with autocast(precision, CPU):
+                cvae.sample(context, n)
+
+        def reencode(cvae: CVAE = cvae, precision: str = precision) -> None:
+            with autocast(precision, CPU):
+                cvae.reencoding_error(images, context)
+
+        images = cvae.sample(context, n)
+        s, r = median_seconds(sample, repeats), median_seconds(reencode, repeats)
+        print(f"sample        {precision}  {n / s:7.0f} images/s  ({n} in {s * 1e3:.0f} ms; re-encoding them {r * 1e3:.0f} ms)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS))
+    parser.add_argument("--steps", type=int, default=20, help="timed updates per training loop")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args()
+    print(f"{cpu_model()}, {os.cpu_count()} cores, torch {torch.__version__}, {torch.get_num_threads()} threads, "
+          f"bfloat16 instructions: {'yes' if cpu_has_fast_bf16() else 'no'}")
+    if "matmul" in args.parts:
+        matmul_peak()
+    if "train" in args.parts:
+        training_throughput(args.steps)
+    if "sample" in args.parts:
+        sampling_throughput(args.repeats)
+
+
+if __name__ == "__main__":
+    main()
