@@ -3,7 +3,7 @@ import numpy as np
 
 from artifacts.store import Store
 from stages.collect import _context_file, _save_context, collect, collect_context
-from stages.config import CollectConfig
+from stages.config import CollectConfig, preset_config
 from stages.domains import make_domain
 from stages.domains.wall import INFLATED_HALF
 from stages.seeds import context_rng
@@ -46,3 +46,13 @@ def test_seed_changes_the_data(store: Store) -> None:
     b = collect(store, "wall", CONFIG, seed=1)
     with h5py.File(a.info.path) as fa, h5py.File(b.info.path) as fb:
         assert not np.array_equal(fa["contexts/params"][()], fb["contexts/params"][()])
+
+
+def test_any_number_of_workers_writes_the_same_dataset(tmp_path) -> None:
+    config = preset_config(CollectConfig, "tiny")
+    one = collect(Store(tmp_path / "one"), "wall", config, seed=4, workers=1)
+    three = collect(Store(tmp_path / "three"), "wall", config, seed=4, workers=3)
+    assert one.info.key == three.info.key
+    with h5py.File(one.info.path) as a, h5py.File(three.info.path) as b:
+        for name in ("observations", "actions", "states", "contexts/images", "contexts/params"):
+            assert np.array_equal(a[name][()], b[name][()]), name
