@@ -28,6 +28,7 @@ from stages.hallucinate import draw_nodes
 from stages.models import load_connectivity, load_cvae
 from stages.nets import CVAE, Connectivity, to_tensor, to_uint8
 from stages.plan import Graph, Planner
+from stages.precision import PRECISIONS, prepare, resolve
 from stages.tasks import held_out_task, render_task
 
 CPU = torch.device("cpu")
@@ -53,11 +54,17 @@ def timed(fn: Callable[[], object]) -> tuple[object, float]:
 
 @torch.no_grad()
 def new_context_plan(
-    cvae: CVAE, cpc: Connectivity, context: np.ndarray, start: np.ndarray, goal: np.ndarray, n: int
+    cvae: CVAE,
+    cpc: Connectivity,
+    context: np.ndarray,
+    start: np.ndarray,
+    goal: np.ndarray,
+    n: int,
+    precision: str,
 ) -> tuple[dict[str, float], Planner]:
     """The four parts' seconds for a plan in a new context, and the planner over the graph it built."""
     t: dict[str, float] = {}
-    config = preset_config(HallucinateConfig, "quick", n_samples=n)
+    config = preset_config(HallucinateConfig, "quick", n_samples=n, precision=precision)
     samples, t["hallucinate"] = timed(lambda: to_uint8(draw_nodes(cvae, to_tensor(context[None]), config, 0)))
     kept, t["embed"] = timed(lambda: plausible_embeddings(cpc, samples, context))  # type: ignore[arg-type]
     z, nodes = kept  # type: ignore[misc]
@@ -83,9 +90,13 @@ def main() -> None:
     parser.add_argument("--connectivity", help="The connectivity id (default: the store's newest).")
     parser.add_argument("--samples", type=int, nargs="+", default=[300, 1000])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--precision", choices=PRECISIONS, default="auto")
     args = parser.parse_args()
     torch.set_num_threads(2)
+    precision = resolve(args.precision, "cpu")
     cvae, cpc = networks(args.store, args.connectivity)
+    prepare(cvae, precision)
+    print(f"precision: {precision}")
     size = cvae.hparams["image_size"]
     domain = make_domain("wall")
     from stages.images import resize
@@ -94,7 +105,9 @@ def main() -> None:
     columns = ("samples", "nodes", "hallucinate", "embed", "score", "search", "new ctx", "known", "ratio")
     print(" ".join(f"{c:>11}" for c in columns))
     for n in args.samples:
-        runs = [new_context_plan(cvae, cpc, context, start, goal, n) for _ in range(args.repeats)]
+        plan = lambda n=n: new_context_plan(cvae, cpc, context, start, goal, n, precision)  # noqa: E731
+        plan()  # warm-up
+        runs = [plan() for _ in range(args.repeats)]
         median = {k: float(np.median([times[k] for times, _ in runs])) for k in runs[0][0]}
         planner = runs[-1][1]
         nodes = planner.size
@@ -108,7 +121,7 @@ def main() -> None:
             known * 1e3,
         ]
         print(f"{n:>11} {nodes:>11} " + " ".join(f"{v:>11.1f}" for v in row) + f" {total / known:>11.1f}")
-    print("times in ms (median); ratio = new-context plan / known-context plan")
+    print("times in ms (median after a warm-up); ratio = new-context plan / known-context plan")
 
 
 if __name__ == "__main__":

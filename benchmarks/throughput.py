@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -19,7 +20,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from stages.config import CollectConfig, CpcConfig, CvaeConfig, HallucinateConfig, InverseConfig, preset_config
+from stages.collect import _collect_contexts, default_workers
+from stages.config import (
+    CollectConfig,
+    CpcConfig,
+    CvaeConfig,
+    HallucinateConfig,
+    InverseConfig,
+    preset_config,
+)
 from stages.data import Frames
 from stages.nets import CVAE, Connectivity, InverseModel
 from stages.precision import autocast, cpu_has_fast_bf16, prepare
@@ -54,20 +63,35 @@ def matmul_peak(size: int = 2048, repeats: int = 10) -> None:
     for dtype in (torch.float32, torch.bfloat16):
         a, b = torch.randn(size, size, dtype=dtype), torch.randn(size, size, dtype=dtype)
         seconds = median_seconds(lambda a=a, b=b: a @ b, repeats)
-        print(f"matmul {size}x{size} {str(dtype).removeprefix('torch.'):9s} {2 * size**3 / seconds / 1e9:8.0f} GFLOP/s")
+        name = str(dtype).removeprefix("torch.")
+        print(f"matmul {size}x{size} {name:9s} {2 * size**3 / seconds / 1e9:8.0f} GFLOP/s")
 
 
 def random_frames(config: CollectConfig, image_size: int) -> Frames:
     rng = np.random.default_rng(0)
-    shape = (config.n_contexts, config.n_trajectories, config.trajectory_length + 1, 3, image_size, image_size)
+    shape = (
+        config.n_contexts,
+        config.n_trajectories,
+        config.trajectory_length + 1,
+        3,
+        image_size,
+        image_size,
+    )
     observations = torch.from_numpy(rng.integers(0, 256, shape, dtype=np.uint8))
-    contexts = torch.from_numpy(rng.integers(0, 256, (config.n_contexts, 3, image_size, image_size), dtype=np.uint8))
-    actions = torch.from_numpy(rng.uniform(-1, 1, shape[:2] + (config.trajectory_length, 2)).astype(np.float32))
+    contexts = torch.from_numpy(
+        rng.integers(0, 256, (config.n_contexts, 3, image_size, image_size), dtype=np.uint8)
+    )
+    actions = torch.from_numpy(
+        rng.uniform(-1, 1, shape[:2] + (config.trajectory_length, 2)).astype(np.float32)
+    )
     return Frames(observations, contexts, actions, {"action_dim": 2, "action_bound": 1.0})
 
 
 def steps_per_second(
-    model: torch.nn.Module, step: Callable[[np.random.Generator, float], torch.Tensor], precision: str, steps: int
+    model: torch.nn.Module,
+    step: Callable[[np.random.Generator, float], torch.Tensor],
+    precision: str,
+    steps: int,
 ) -> float:
     """Updates per second of one training loop's step, as `stages.training.train` runs it."""
     optimizer = torch.optim.Adam(model.parameters(), lr=1e-4)
@@ -93,19 +117,21 @@ def training_throughput(steps: int) -> None:
     cvae_cfg = preset_config(CvaeConfig, "quick")
     cpc_cfg = preset_config(CpcConfig, "quick")
     inv_cfg = preset_config(InverseConfig, "quick")
-    C = frames.n_contexts
     bank = frames.observations[:, 0, :, :, :, :].clone()
     banks = Banks(bank, bank.flip(1), bank[:, :16])
     cpc_images = cpc_cfg.contexts_per_batch * (
-        2 * cpc_cfg.anchors_per_context + cpc_cfg.negatives + cpc_cfg.hallucinated_negatives
+        2 * cpc_cfg.anchors_per_context
+        + cpc_cfg.negatives
+        + cpc_cfg.hallucinated_negatives
         + 2 * cpc_cfg.plausibility_samples
     )
-    del C
     for precision in PRECISIONS:
         torch.manual_seed(0)
         cvae = prepare(CVAE(32, cvae_cfg.latent_dim, cvae_cfg.channels), precision)
         rate = steps_per_second(cvae, cvae_step(cvae, frames, cvae_cfg, CPU), precision, steps)
-        print(f"train-cvae    {precision}  {rate * cvae_cfg.batch_size:7.0f} images/s  ({rate:.1f} updates/s)")
+        print(
+            f"train-cvae    {precision}  {rate * cvae_cfg.batch_size:7.0f} images/s  ({rate:.1f} updates/s)"
+        )
         cpc = prepare(Connectivity(32, cpc_cfg.z_dim, cpc_cfg.channels), precision)
         rate = steps_per_second(cpc, cpc_step(cpc, frames, bank, banks, cpc_cfg, CPU), precision, steps)
         print(f"train-cpc     {precision}  {rate * cpc_images:7.0f} images/s  ({rate:.1f} updates/s)")
@@ -117,7 +143,10 @@ def training_throughput(steps: int) -> None:
 @torch.no_grad()
 def sampling_throughput(repeats: int) -> None:
     cvae_cfg = preset_config(CvaeConfig, "quick")
-    n = round(preset_config(HallucinateConfig, "quick").n_samples * preset_config(HallucinateConfig, "quick").oversample)
+    n = round(
+        preset_config(HallucinateConfig, "quick").n_samples
+        * preset_config(HallucinateConfig, "quick").oversample
+    )
     context = torch.rand(1, 3, 32, 32)
     for precision in PRECISIONS:
         cvae = prepare(CVAE(32, cvae_cfg.latent_dim, cvae_cfg.channels).eval(), precision)
@@ -126,13 +155,58 @@ def sampling_throughput(repeats: int) -> None:
             with autocast(precision, CPU):
                 cvae.sample(context, n)
 
-        def reencode(cvae: CVAE = cvae, precision: str = precision) -> None:
+        images = cvae.sample(context, n)
+
+        def reencode(cvae: CVAE = cvae, precision: str = precision, images: torch.Tensor = images) -> None:
             with autocast(precision, CPU):
                 cvae.reencoding_error(images, context)
 
-        images = cvae.sample(context, n)
         s, r = median_seconds(sample, repeats), median_seconds(reencode, repeats)
-        print(f"sample        {precision}  {n / s:7.0f} images/s  ({n} in {s * 1e3:.0f} ms; re-encoding them {r * 1e3:.0f} ms)")
+        print(f"sample        {precision}  {n / s:7.0f} images/s  ({n} in {s * 1e3:.0f} ms)")
+        print(f"re-encode     {precision}  {n / r:7.0f} images/s  ({n} in {r * 1e3:.0f} ms)")
+
+
+def collection_throughput(workers: int, contexts: int) -> None:
+    """Frames per second of collection (the quick preset's trajectories), process start-up included."""
+    config = preset_config(CollectConfig, "quick", n_contexts=contexts)
+    frames = contexts * config.n_trajectories * (config.trajectory_length + 1)
+    rates = {}
+    for n in sorted({1, workers}):
+        with tempfile.TemporaryDirectory() as work:
+            start = time.perf_counter()
+            for _ in _collect_contexts("wall", config, 0, Path(work), list(range(contexts)), n):
+                pass
+            rates[n] = frames / (time.perf_counter() - start)
+        label = f"{n} worker{'s' if n > 1 else ''}"
+        print(f"collect       {label:9s} {rates[n]:7.0f} frames/s  ({contexts} contexts, {frames} frames)")
+    if workers > 1:
+        print(f"collect       {workers} workers / 1 worker: {rates[workers] / rates[1]:.2f}x")
+
+
+def plan_latency(repeats: int) -> None:
+    """The new-context and known-context plan at the quick preset's 1,000 samples, in each precision."""
+    from plan_latency import networks, new_context_plan
+
+    from stages.domains import make_domain
+    from stages.images import resize
+    from stages.tasks import held_out_task, render_task
+
+    cvae, cpc = networks(None, None)
+    domain = make_domain("wall")
+    context, start, goal = (resize(im, 32) for im in render_task(domain, held_out_task(domain, "test", 0)))
+    domain.close()
+    for precision in PRECISIONS:
+        prepare(cvae, precision)
+        new_context_plan(cvae, cpc, context, start, goal, 1000, precision)  # warm-up
+        runs = [new_context_plan(cvae, cpc, context, start, goal, 1000, precision) for _ in range(repeats)]
+        parts = {k: float(np.median([t[k] for t, _ in runs])) for k in runs[0][0]}
+        planner = runs[-1][1]
+        known = median_seconds(lambda p=planner: p.plan(start, goal), repeats)
+        breakdown = ", ".join(f"{k} {v * 1e3:.0f}" for k, v in parts.items())
+        print(
+            f"plan          {precision}  new context {sum(parts.values()) * 1e3:6.0f} ms ({breakdown}); "
+            f"known context {known * 1e3:.1f} ms; {planner.size} nodes"
+        )
 
 
 def main() -> None:
@@ -140,16 +214,24 @@ def main() -> None:
     parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS))
     parser.add_argument("--steps", type=int, default=20, help="timed updates per training loop")
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--workers", type=int, default=default_workers())
+    parser.add_argument("--contexts", type=int, default=16, help="contexts collected per timing")
     args = parser.parse_args()
-    print(f"{cpu_model()}, {os.cpu_count()} cores, torch {torch.__version__}, {torch.get_num_threads()} threads, "
-          f"bfloat16 instructions: {'yes' if cpu_has_fast_bf16() else 'no'}")
+    bf16 = "yes" if cpu_has_fast_bf16() else "no"
+    print(
+        f"{cpu_model()}, {os.cpu_count()} cores, torch {torch.__version__}, {torch.get_num_threads()} threads"
+    )
+    print(f"bfloat16 instructions (amx_bf16 or avx512_bf16): {bf16}")
     if "matmul" in args.parts:
         matmul_peak()
     if "train" in args.parts:
         training_throughput(args.steps)
     if "sample" in args.parts:
         sampling_throughput(args.repeats)
+    if "plan" in args.parts:
+        plan_latency(args.repeats)
+    if "collect" in args.parts:
+        collection_throughput(args.workers, args.contexts)
 
 
 if __name__ == "__main__":

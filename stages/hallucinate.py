@@ -13,7 +13,7 @@ from stages.config import HallucinateConfig, as_params
 from stages.images import resize
 from stages.models import load_cvae
 from stages.nets import CVAE, to_tensor, to_uint8
-from stages.precision import autocast, resolved
+from stages.precision import autocast, prepare, resolved
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 
 VERSION = 2
@@ -47,7 +47,7 @@ def hallucinate(
     force: bool = False,
 ) -> StageOutcome:
     config = resolved(config, device.type)
-    cvae = load_cvae(cvae_info, device)
+    cvae = prepare(load_cvae(cvae_info, device), config.precision)
     context = model_context(context_image, cvae.hparams["image_size"])
     spec = StageSpec(
         "hallucinate",

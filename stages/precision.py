@@ -68,6 +68,8 @@ def resolved(config: C, device_type: str) -> C:
 @contextlib.contextmanager
 def autocast(precision: str, device: torch.device) -> Iterator[None]:
     """bfloat16 autocast on the device under `bf16`; nothing under `fp32`."""
+    if precision not in ("fp32", "bf16"):
+        raise ValueError(f"resolve the precision {precision!r} before running a network")
     if precision == "fp32":
         yield
         return
@@ -87,10 +89,10 @@ def full_precision(device: torch.device) -> Iterator[None]:
 
 
 def prepare(model: M, precision: str) -> M:
-    """Channels-last weights under bf16, where oneDNN's bfloat16 convolutions run fastest; fp32 keeps the
-    default layout so its arithmetic is exactly the earlier one."""
-    if precision == "bf16":
-        import torch
+    """Channels-last weights under bf16, where oneDNN's bfloat16 convolutions run fastest; the default
+    layout under fp32, whose arithmetic is then exactly the earlier one."""
+    import torch
 
-        model.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
+    layout = torch.channels_last if precision == "bf16" else torch.contiguous_format
+    model.to(memory_format=layout)  # type: ignore[call-overload]
     return model
