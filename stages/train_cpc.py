@@ -209,7 +209,7 @@ def train_cpc(
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size)
-        cvae = load_cvae(cvae_info, device)
+        cvae = prepare(load_cvae(cvae_info, device), config.precision)
         if cvae.hparams["image_size"] != config.image_size:
             raise HtmError(
                 f"the CVAE works at {cvae.hparams['image_size']} px but --image-size is {config.image_size}; "
