@@ -215,7 +215,9 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20, help="timed updates per training loop")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--workers", type=int, default=default_workers())
-    parser.add_argument("--contexts", type=int, default=16, help="contexts collected per timing")
+    parser.add_argument(
+        "--contexts", type=int, default=60, help="contexts collected per timing (the quick preset's)"
+    )
     args = parser.parse_args()
     bf16 = "yes" if cpu_has_fast_bf16() else "no"
     print(
