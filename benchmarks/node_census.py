@@ -1,10 +1,10 @@
 """What the plausibility rejection keeps and leaves out: a census of every block-wall graph in a store.
 
 Each hallucinated sample is put in one class by colour segmentation (the evaluation-only rules of
-`stages.plan_scores`; planning never sees them): no block, several blocks, block on the wall (its centre at
-least `--margin` metres inside the wall inflated by the block's half side), block at the wall's edge
-(overlapping it by less than that), or faithful. Prints, for each class, how many samples the graphs kept and
-how many they rejected.
+`stages.domains.segmentation`; planning never sees them): no block, several blocks, block on the wall (its
+centre at least `--margin` metres inside the wall inflated by the block's half side), block at the wall's
+edge (overlapping it by less than that), or faithful. Prints, for each class, how many samples the graphs
+kept and how many they rejected.
 
     python benchmarks/node_census.py --store DIR [--connectivity ID] [--margin 0.05]
 """
@@ -20,8 +20,9 @@ import numpy as np
 
 from artifacts.keys import artifact_id
 from artifacts.store import Store
-from stages.domains.wall import BLOCK_HALF, WALL_HALF
-from stages.plan_scores import SceneGeometry, block_components, red_mask
+from stages.domains.segmentation import SceneGeometry, block_components, red_mask
+from stages.domains.wall.geometry import BLOCK_HALF, WALL_HALF
+from stages.domains.wall.scores import geometry as wall_geometry
 
 CLASSES = ("faithful", "no block", "several blocks", "on the wall", "at the wall's edge")
 
@@ -58,7 +59,7 @@ def census(store: Store, connectivity: str | None, margin: float) -> tuple[Count
     kept_counts: Counter[str] = Counter()
     rejected_counts: Counter[str] = Counter()
     graphs = 0
-    for info in store.list_artifacts("graph"):
+    for info in store.list_artifacts("graph", "wall"):
         if connectivity and artifact_id("connectivity", info.inputs["connectivity"]["key"]) != connectivity:
             continue
         with h5py.File(info.path, "r") as f:
@@ -68,7 +69,7 @@ def census(store: Store, connectivity: str | None, margin: float) -> tuple[Count
         nodes = store.resolve(artifact_id("nodes", info.inputs["nodes"]["key"]), "nodes")
         with h5py.File(nodes.path, "r") as f:
             images, context = f["images"][()], f["context"][0]
-        geometry = SceneGeometry.for_image_size(context.shape[0])
+        geometry = wall_geometry(context.shape[0])
         wall = wall_centre_m(context, geometry)
         for i, image in enumerate(images):
             (kept_counts if i in kept else rejected_counts)[classify(image, wall, geometry, margin)] += 1

@@ -18,7 +18,7 @@ from htmcli.options import (
     StoreOpt,
     WorkersOpt,
 )
-from htmcli.session import Session
+from htmcli.session import Session, checked_domain
 from stages.config import CollectConfig, field_help, preset_config
 from stages.domains import make_domain
 from stages.tasks import SPLITS, held_out_task, write_task_dir
@@ -43,21 +43,18 @@ def collect_command(
     simulator states, one context image and the domain parameters per context). Resumes after a kill."""
     session = Session.open(store, json_out, quiet)
     config = preset_config(
-        CollectConfig, preset, n_contexts=contexts, n_trajectories=trajectories, trajectory_length=length
+        CollectConfig,
+        preset,
+        checked_domain(domain),
+        n_contexts=contexts,
+        n_trajectories=trajectories,
+        trajectory_length=length,
     )
     from stages.collect import collect
 
     if workers is not None and workers < 1:
         raise HtmError(f"--workers must be at least 1, got {workers}")
-    session.emit(collect(session.store, _checked_domain(domain), config, seed, force, workers))
-
-
-def _checked_domain(name: str) -> str:
-    try:
-        make_domain(name).close()
-    except ValueError as exc:
-        raise HtmError(str(exc)) from exc
-    return name
+    session.emit(collect(session.store, domain, config, seed, force, workers))
 
 
 def task_command(
@@ -67,7 +64,7 @@ def task_command(
         str, typer.Option(help=f"Which contexts: {', '.join(SPLITS)} (test never overlaps training).")
     ] = "test",
     index: Annotated[
-        int, typer.Option(help="Task number within the split; even test tasks are blocked.")
+        int, typer.Option(help="Task number within the split (the domain's docs say which are blocked).")
     ] = 0,
     seed: SeedOpt = 0,
     json_out: JsonOpt = False,
@@ -80,15 +77,15 @@ def task_command(
         raise HtmError(f"--index must be 0 or more, got {index}")
     if split not in SPLITS:
         raise HtmError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
-    env = make_domain(_checked_domain(domain))
+    env = make_domain(checked_domain(domain))
     task = held_out_task(env, split, index, seed)
     task_file = write_task_dir(out, task, env)
-    blocked = bool(env.is_blocked(task.context, task.start, task.goal))
+    labels = env.task_labels(task.context, task.start, task.goal)
     env.close()
     payload = {
         "task": str(task_file.resolve()),
         "out": str(out.resolve()),
-        "blocked": blocked,
+        **labels,
         **task.to_json(env),
     }
     session.emit_data(payload, str(task_file))

@@ -40,7 +40,7 @@ from htmcli.planning import (
     planning_settings,
     resolve_models,
 )
-from htmcli.session import Session, device
+from htmcli.session import Session, checked_domain, device
 from stages import progress
 from stages.config import EvaluateConfig, field_help, preset_config
 from stages.pipeline import Pipeline, cached_run, run_pipeline
@@ -82,13 +82,17 @@ def evaluate_command(
     and plan fidelity, feasibility and completeness. Reads the three models; writes an `evaluation`."""
     session = Session.open(store, json_out, quiet)
     dev = device(device_name)
-    config = preset_config(EvaluateConfig, preset, n_tasks=tasks)
-    task_list = read_tasks(task_file) if task_file else held_out_tasks(domain, config.n_tasks)
+    if task_file:
+        task_list = read_tasks(task_file)
+    else:
+        config = preset_config(EvaluateConfig, preset, checked_domain(domain), n_tasks=tasks)
+        task_list = held_out_tasks(domain, config.n_tasks)
     if not task_list:
         raise HtmError("--tasks must be at least 1")
     models = resolve_models(session, cvae, connectivity, inverse, task_list[0].domain)
     settings = planning_settings(
         preset,
+        task_list[0].domain,
         seed,
         n_samples=samples,
         weight=weight,

@@ -35,7 +35,7 @@ from stages.config import (
     field_help,
     preset_config,
 )
-from stages.domains import make_domain
+from stages.domains import domain_spec
 from stages.images import contact_sheet, load_image, save_png
 from stages.planning import WEIGHTS
 from stages.precision import resolve as resolve_precision
@@ -70,8 +70,9 @@ def check_weight(weight: str | None) -> None:
         raise HtmError(f"unknown --weight {weight!r}; choose one of {', '.join(WEIGHTS)}")
 
 
-def planning_settings(preset: str, seed: int, **overrides: Any) -> PlanningSettings:
-    """The preset's planning and execution settings; each override goes to the config that has the field."""
+def planning_settings(preset: str, domain: str, seed: int, **overrides: Any) -> PlanningSettings:
+    """The preset's planning and execution settings for a domain; each override goes to the config that has
+    the field."""
     check_weight(overrides.get("weight"))
     slack = overrides.get("prune_slack")
     if slack is not None and not 0 < slack <= 1:
@@ -79,7 +80,7 @@ def planning_settings(preset: str, seed: int, **overrides: Any) -> PlanningSetti
 
     def config(cls: type[C]) -> C:
         names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-        return preset_config(cls, preset, **{k: v for k, v in overrides.items() if k in names})
+        return preset_config(cls, preset, domain, **{k: v for k, v in overrides.items() if k in names})
 
     return PlanningSettings(
         hallucinate=config(HallucinateConfig),
@@ -91,10 +92,7 @@ def planning_settings(preset: str, seed: int, **overrides: Any) -> PlanningSetti
 
 
 def domain_image(path: Path, role: str, domain: str) -> np.ndarray:
-    env = make_domain(domain)
-    size = env.image_size
-    env.close()
-    return load_image(path, size, role)
+    return load_image(path, domain_spec(domain).image_size, role)
 
 
 def hallucinate_command(
@@ -115,7 +113,9 @@ def hallucinate_command(
     session = Session.open(store, json_out, quiet)
     cvae_info = session.resolve(cvae, "cvae")
     image = domain_image(context, "context", cvae_info.domain)
-    config = preset_config(HallucinateConfig, preset, n_samples=samples, precision=precision)
+    config = preset_config(
+        HallucinateConfig, preset, cvae_info.domain, n_samples=samples, precision=precision
+    )
     from stages.hallucinate import hallucinate
 
     outcome = hallucinate(session.store, cvae_info, image, config, seed, device(device_name), force)
@@ -147,7 +147,9 @@ def build_graph_command(
     check_weight(weight)
     nodes_info = session.resolve(nodes, "nodes")
     model = session.resolve(connectivity, "connectivity", nodes_info.domain)
-    config = preset_config(GraphConfig, preset, weight=weight, reject_implausible=reject_implausible)
+    config = preset_config(
+        GraphConfig, preset, nodes_info.domain, weight=weight, reject_implausible=reject_implausible
+    )
     from stages.build_graph import build_graph
 
     outcome = build_graph(session.store, nodes_info, model, config, device(device_name), force)
@@ -205,6 +207,7 @@ def plan_command(
     dev = device(device_name)
     settings = planning_settings(
         preset,
+        cvae_info.domain,
         seed,
         n_samples=samples,
         weight=weight,
@@ -281,6 +284,7 @@ def execute_command(
     models = resolve_models(session, cvae, connectivity, inverse, tasks[0].domain)
     settings = planning_settings(
         preset,
+        tasks[0].domain,
         seed,
         n_samples=samples,
         weight=weight,

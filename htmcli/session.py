@@ -58,6 +58,15 @@ def _plain(value: Any) -> Any:
     raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
+def checked_domain(name: str) -> str:
+    """The name of a known domain; a one-line error naming the known ones otherwise."""
+    from stages.domains import domain_names
+
+    if name not in domain_names():
+        raise HtmError(f"unknown domain {name!r}; known: {', '.join(domain_names())}")
+    return name
+
+
 def device(name: str) -> torch.device:
     if name not in DEVICES:
         raise HtmError(f"unknown device {name!r}; choose one of {', '.join(DEVICES)}")

@@ -50,6 +50,7 @@ def train_cvae_command(
     config = preset_config(
         CvaeConfig,
         preset,
+        data.domain,
         epochs=epochs,
         batches_per_epoch=batches_per_epoch,
         image_size=image_size,
@@ -96,6 +97,7 @@ def train_cpc_command(
     config = preset_config(
         CpcConfig,
         preset,
+        data.domain,
         epochs=epochs,
         batches_per_epoch=batches_per_epoch,
         min_k=min_k,
@@ -132,6 +134,7 @@ def train_inverse_command(
     config = preset_config(
         InverseConfig,
         preset,
+        data.domain,
         epochs=epochs,
         batches_per_epoch=batches_per_epoch,
         max_k=max_k,

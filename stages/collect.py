@@ -16,8 +16,8 @@ from artifacts.h5io import write_array, write_images, write_json_attr
 from artifacts.store import Store
 from stages import progress
 from stages.config import CollectConfig
-from stages.domains import make_domain
-from stages.domains.base import Domain
+from stages.domains import domain_spec, make_domain
+from stages.domains.base import Domain, DomainSpec
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.seeds import context_rng
 from stages.specs import collect_spec
@@ -35,16 +35,17 @@ class ContextData:
 
 def collect_context(domain: Domain, config: CollectConfig, rng: np.random.Generator) -> ContextData:
     context = domain.sample_context(rng)
-    n, length, size = config.n_trajectories, config.trajectory_length, domain.image_size
+    spec = domain.spec
+    n, length, size = config.n_trajectories, config.trajectory_length, spec.image_size
     observations = np.empty((n, length + 1, size, size, 3), np.uint8)
-    states = np.empty((n, length + 1, domain.state_dim), np.float32)
-    actions = np.empty((n, length, domain.action_dim), np.float32)
+    states = np.empty((n, length + 1, spec.state_dim), np.float32)
+    actions = np.empty((n, length, spec.action_dim), np.float32)
     for j in range(n):
         state = domain.sample_state(context, rng)
         domain.reset(context, state)
         states[j, 0], observations[j, 0] = state, domain.render()
+        actions[j] = domain.sample_actions(rng, length)
         for t in range(length):
-            actions[j, t] = domain.sample_action(rng)
             states[j, t + 1] = domain.step(actions[j, t])
             observations[j, t + 1] = domain.render()
     domain.reset(context, states[0, 0])
@@ -92,9 +93,7 @@ def collect(
             for _ in _collect_contexts(domain_name, config, seed, work.work_dir, pending, workers):
                 advance()
         parts = [_load_context(_context_file(work.work_dir, i)) for i in range(config.n_contexts)]
-        domain = make_domain(domain_name)
-        metadata = domain_metadata(domain)
-        domain.close()
+        metadata = domain_metadata(domain_spec(domain_name))
         n_frames = sum(p.observations.shape[0] * p.observations.shape[1] for p in parts)
         work.summary = {"domain": domain_name, "contexts": config.n_contexts, "frames": int(n_frames)}
         return lambda f: _write_dataset(f, parts, metadata)
@@ -151,15 +150,15 @@ def _save_collected(domain: Domain, index: int, config: CollectConfig, seed: int
     return index
 
 
-def domain_metadata(domain: Domain) -> dict[str, object]:
+def domain_metadata(spec: DomainSpec) -> dict[str, object]:
     return {
-        "name": domain.name,
-        "action_dim": domain.action_dim,
-        "action_bound": domain.action_bound,
-        "context_dim": domain.context_dim,
-        "state_dim": domain.state_dim,
-        "image_size": domain.image_size,
-        "success_threshold": domain.success_threshold,
+        "name": spec.name,
+        "action_dim": spec.action_dim,
+        "action_bound": spec.action_bound,
+        "context_dim": spec.context_dim,
+        "state_dim": spec.state_dim,
+        "image_size": spec.image_size,
+        "success_threshold": spec.success_threshold,
     }
 
 

@@ -1,5 +1,7 @@
 """Typed configuration of every stage, with the presets `tiny`, `quick` and `paper`.
 
+The values here are shared by every domain; a domain's spec may replace some of them for itself.
+
 Each field's docstring is the help text of its command-line option (see `field_help`).
 """
 
@@ -166,7 +168,7 @@ class ExecuteConfig:
 @dataclass(frozen=True)
 class EvaluateConfig:
     n_tasks: int = 20
-    """Held-out test tasks to run (every other one has the straight line blocked by the wall)."""
+    """Held-out test tasks to run (the first n of the domain's test split)."""
 
 
 _PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
@@ -203,13 +205,28 @@ _PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
 C = TypeVar("C")
 
 
-def preset_config(cls: type[C], preset: str, **overrides: Any) -> C:
-    """The preset's configuration of one stage, with every non-None override applied."""
+def preset_config(cls: type[C], preset: str, domain: str | None = None, **overrides: Any) -> C:
+    """The preset's configuration of one stage, with every non-None override applied.
+
+    With a domain, the domain's own preset values (its spec's `presets`) replace the shared ones.
+    """
     if preset not in PRESETS:
         raise HtmError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
     values = dict(_PRESET_VALUES[preset].get(cls, {}))
+    if domain is not None:
+        values.update(_domain_preset_values(cls, preset, domain))
     values.update({name: value for name, value in overrides.items() if value is not None})
     return cls(**values)
+
+
+def _domain_preset_values(cls: type, preset: str, domain: str) -> dict[str, Any]:
+    from stages.domains import domain_spec
+
+    try:
+        spec = domain_spec(domain)
+    except ValueError as exc:
+        raise HtmError(str(exc)) from exc
+    return dict(spec.presets.get(preset, {}).get(cls, {}))
 
 
 def as_params(config: Any) -> dict[str, Any]:

@@ -44,7 +44,14 @@ def evaluate(
     return outcome
 
 
+PER_TASK_ONLY = ("replans", "avoided")
+"""Summary numbers kept in each task's group but not in the results table."""
+
+
 def _write_table(f: h5py.File, episodes: list[Episode]) -> None:
+    """One column per number of the per-task summaries, the domain's task labels included."""
     table = f.create_group("results")
-    for name in ("success", "final_distance", "steps", "blocked", "fidelity", "feasibility", "completeness"):
-        write_array(table, name, np.array([e.summary()[name] for e in episodes]))
+    summaries = [e.summary() for e in episodes]
+    for name in (n for n in summaries[0] if n not in PER_TASK_ONLY):
+        values = np.array([s[name] for s in summaries])
+        write_array(table, name, values.astype(h5py.string_dtype()) if values.dtype.kind == "U" else values)

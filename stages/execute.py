@@ -12,13 +12,12 @@ from artifacts.h5io import write_array, write_images
 from artifacts.store import ArtifactInfo, Store
 from stages import progress
 from stages.config import ExecuteConfig
-from stages.domains import make_domain
-from stages.domains.base import Domain
+from stages.domains import domain_spec, make_domain
+from stages.domains.base import SCORE_NAMES, Domain, DomainSpec, TaskLabels
 from stages.images import display_size, resize, save_png, save_video, strip
 from stages.models import load_inverse
 from stages.nets import InverseModel, to_tensor
 from stages.plan import Planner, VisualPlan, make_planner, prepare_graph
-from stages.plan_scores import SceneGeometry, score_plan
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import Models, PlanningSettings, execute_spec
 from stages.tasks import Task, render_task, tasks_digest
@@ -29,16 +28,25 @@ class Limits:
     max_steps: int
     replan_every: int
     threshold: float
+    """An episode succeeds when it comes this close to the goal at any step."""
+    tight_threshold: float | None
+    """The domain's tight success distance, if it has one: episodes run on until it (or the step limit)."""
     stall_steps: int
 
     @classmethod
-    def of(cls, config: ExecuteConfig, task: Task, domain: Domain) -> Limits:
+    def of(cls, config: ExecuteConfig, task: Task, spec: DomainSpec) -> Limits:
         return cls(
-            max_steps=config.max_steps or task.max_steps or domain.max_steps,
-            replan_every=config.replan_every or task.replan_every or domain.replan_every,
-            threshold=config.threshold or task.threshold or domain.success_threshold,
+            max_steps=config.max_steps or task.max_steps or spec.max_steps,
+            replan_every=config.replan_every or task.replan_every or spec.replan_every,
+            threshold=config.threshold or task.threshold or spec.success_threshold,
+            tight_threshold=spec.tight_threshold,
             stall_steps=config.stall_steps,
         )
+
+    @property
+    def stop_threshold(self) -> float:
+        """The distance at which an episode ends early."""
+        return self.threshold if self.tight_threshold is None else min(self.threshold, self.tight_threshold)
 
 
 @dataclass
@@ -49,8 +57,12 @@ class Episode:
     plans: list[VisualPlan] = field(default_factory=list)
     scores: list[dict[str, float]] = field(default_factory=list)
     success: bool = False
+    success_tight: bool | None = None
+    """Whether it came within the domain's tight threshold (None for a domain without one)."""
     final_distance: float = float("inf")
-    blocked: bool = False
+    closest_distance: float = float("inf")
+    labels: TaskLabels = field(default_factory=dict)
+    action_dim: int = 2
     avoided: list[int] = field(default_factory=list)
     """Graph nodes left out of later plans because the controller stalled on them, in order."""
 
@@ -58,18 +70,26 @@ class Episode:
     def steps(self) -> int:
         return len(self.actions)
 
+    @property
+    def no_actions(self) -> np.ndarray:
+        return np.zeros((0, self.action_dim), np.float32)
+
     def mean_score(self, name: str) -> float:
         return float(np.mean([s[name] for s in self.scores])) if self.scores else float("nan")
 
-    def summary(self) -> dict[str, float | bool | int]:
+    def summary(self) -> dict[str, float | bool | int | str]:
+        tight = {} if self.success_tight is None else {"success_tight": self.success_tight}
+        closest = {} if self.success_tight is None else {"closest_distance": round(self.closest_distance, 4)}
         return {
             "success": self.success,
+            **tight,
             "final_distance": round(self.final_distance, 4),
+            **closest,
             "steps": self.steps,
             "replans": len(self.plans) - 1,
             "avoided": len(self.avoided),
-            "blocked": self.blocked,
-            **{name: round(self.mean_score(name), 4) for name in ("fidelity", "feasibility", "completeness")},
+            **self.labels,
+            **{name: round(self.mean_score(name), 4) for name in SCORE_NAMES},
         }
 
 
@@ -114,10 +134,6 @@ class Follower:
         return self.inverse(batch[:1], batch[1:], self.context)[0].cpu().numpy()
 
 
-def geometry_for(domain: Domain, image_size: int) -> SceneGeometry:
-    return SceneGeometry(metres_per_pixel=domain.metres_per_pixel * domain.image_size / image_size)
-
-
 def run_episode(
     domain: Domain,
     task: Task,
@@ -126,20 +142,18 @@ def run_episode(
     config: ExecuteConfig,
     device: torch.device,
 ) -> Episode:
-    limits = Limits.of(config, task, domain)
+    limits = Limits.of(config, task, domain.spec)
     size = planner.graph.images.shape[1]
     context_full, start_full, goal_full = render_task(domain, task)
     context, goal = resize(context_full, size), resize(goal_full, size)
-    geometry = geometry_for(domain, size)
     follower = Follower(planner, inverse, context, device, config.lookahead, config.reach_margin)
-    episode = Episode(
-        [start_full], [task.start.copy()], blocked=domain.is_blocked(task.context, task.start, task.goal)
-    )
+    labels = domain.task_labels(task.context, task.start, task.goal)
+    episode = Episode([start_full], [task.start.copy()], labels=labels, action_dim=domain.spec.action_dim)
 
     def replan(obs: np.ndarray) -> VisualPlan:
         plan = planner.plan(obs, goal, avoid=episode.avoided)
         episode.plans.append(plan)
-        episode.scores.append(vars(score_plan(plan.images, context, goal, geometry)))
+        episode.scores.append(vars(domain.plan_scores(plan.images, context, goal)))
         follower.target = 1
         return plan
 
@@ -147,7 +161,7 @@ def run_episode(
     plan = replan(obs)
     stalled, last_target = 0, follower.target
     for step in range(limits.max_steps):
-        if domain.distance(episode.states[-1], task.goal) <= limits.threshold:
+        if domain.distance(episode.states[-1], task.goal) <= limits.stop_threshold:
             break
         is_stalled = stalled >= limits.stall_steps
         if step and (step % limits.replan_every == 0 or is_stalled):
@@ -163,8 +177,11 @@ def run_episode(
         episode.states.append(domain.step(action).copy())
         episode.observations.append(domain.render())
         obs = resize(episode.observations[-1], size)
-    episode.final_distance = domain.distance(episode.states[-1], task.goal)
-    episode.success = episode.final_distance <= limits.threshold
+    distances = [domain.distance(state, task.goal) for state in episode.states]
+    episode.final_distance, episode.closest_distance = distances[-1], min(distances)
+    episode.success = episode.closest_distance <= limits.threshold
+    if limits.tight_threshold is not None:
+        episode.success_tight = episode.closest_distance <= limits.tight_threshold
     return episode
 
 
@@ -199,28 +216,45 @@ def run_tasks(
 
 
 def aggregate(episodes: list[Episode]) -> dict[str, float]:
-    """Means over tasks, and the success rate on tasks whose straight line is blocked."""
-    blocked = [e for e in episodes if e.blocked]
-    summary = {
+    """Means over tasks, and the success rate of each group of tasks the domain's labels pick out."""
+    summary: dict[str, float] = {
         "tasks": len(episodes),
         "success_rate": float(np.mean([e.success for e in episodes])),
-        "final_distance": float(np.mean([e.final_distance for e in episodes])),
-        "steps": float(np.mean([e.steps for e in episodes])),
-        "blocked_tasks": len(blocked),
-        "blocked_success_rate": float(np.mean([e.success for e in blocked])) if blocked else float("nan"),
     }
-    for name in ("fidelity", "feasibility", "completeness"):
+    if all(e.success_tight is not None for e in episodes):
+        summary["success_rate_tight"] = float(np.mean([bool(e.success_tight) for e in episodes]))
+    summary["final_distance"] = float(np.mean([e.final_distance for e in episodes]))
+    summary["steps"] = float(np.mean([e.steps for e in episodes]))
+    for group, members in label_groups(episodes).items():
+        summary[f"{group}_tasks"] = len(members)
+        summary[f"{group}_success_rate"] = (
+            float(np.mean([e.success for e in members])) if members else float("nan")
+        )
+    for name in SCORE_NAMES:
         summary[name] = float(np.nanmean([e.mean_score(name) for e in episodes]))
     return {k: round(v, 4) if isinstance(v, float) else v for k, v in summary.items()}
+
+
+def label_groups(episodes: list[Episode]) -> dict[str, list[Episode]]:
+    """`x` -> the episodes whose bool label x is true; `x_v` -> those whose str label x is v."""
+    groups: dict[str, list[Episode]] = {}
+    for name in dict.fromkeys(name for e in episodes for name in e.labels):
+        values = [e.labels.get(name) for e in episodes]
+        if all(isinstance(value, bool) for value in values):
+            groups[name] = [e for e, value in zip(episodes, values, strict=True) if value]
+        else:
+            for level in sorted({str(value) for value in values}):
+                groups[f"{name}_{level}"] = [
+                    e for e, value in zip(episodes, values, strict=True) if str(value) == level
+                ]
+    return groups
 
 
 def write_episode(group: h5py.Group, episode: Episode, with_frames: bool) -> None:
     if with_frames:
         write_images(group, "observations", np.stack(episode.observations))
     write_array(group, "states", np.stack(episode.states))
-    write_array(
-        group, "actions", np.stack(episode.actions) if episode.actions else np.zeros((0, 2), np.float32)
-    )
+    write_array(group, "actions", np.stack(episode.actions) if episode.actions else episode.no_actions)
     write_images(group, "plan", episode.plans[0].images)
     for name, value in episode.summary().items():
         group.attrs[name] = value
@@ -269,7 +303,8 @@ def write_media(info: ArtifactInfo, episodes: list[Episode]) -> None:
     """A video of each executed trajectory and a strip of its first plan, beside the artifact."""
     from pathlib import Path
 
+    size = domain_spec(info.domain).image_size
     for i, episode in enumerate(episodes):
         video, plan_png = media_paths(info, i)
         save_video(Path(video), np.stack(episode.observations))
-        save_png(Path(plan_png), strip(display_size(episode.plans[0].images, 64)))
+        save_png(Path(plan_png), strip(display_size(episode.plans[0].images, size)))

@@ -57,21 +57,21 @@ class Pipeline:
         if domain not in domain_names():
             raise HtmError(f"unknown domain {domain!r}; known: {', '.join(domain_names())}")
         settings = PlanningSettings(
-            hallucinate=preset_config(HallucinateConfig, preset, precision=precision),
-            graph=preset_config(GraphConfig, preset),
-            plan=preset_config(PlanConfig, preset),
-            execute=preset_config(ExecuteConfig, preset),
+            hallucinate=preset_config(HallucinateConfig, preset, domain, precision=precision),
+            graph=preset_config(GraphConfig, preset, domain),
+            plan=preset_config(PlanConfig, preset, domain),
+            execute=preset_config(ExecuteConfig, preset, domain),
             seed=seed,
         )
         return cls(
             domain,
             seed,
-            preset_config(CollectConfig, preset),
-            preset_config(CvaeConfig, preset, precision=precision),
-            preset_config(CpcConfig, preset, precision=precision),
-            preset_config(InverseConfig, preset, precision=precision),
+            preset_config(CollectConfig, preset, domain),
+            preset_config(CvaeConfig, preset, domain, precision=precision),
+            preset_config(CpcConfig, preset, domain, precision=precision),
+            preset_config(InverseConfig, preset, domain, precision=precision),
             settings,
-            preset_config(EvaluateConfig, preset, n_tasks=n_tasks).n_tasks,
+            preset_config(EvaluateConfig, preset, domain, n_tasks=n_tasks).n_tasks,
         )
 
 

@@ -16,6 +16,7 @@ from artifacts.keys import array_digest
 from artifacts.store import ArtifactInfo, Store
 from stages.build_graph import build_graph, embed, read_nodes
 from stages.config import GraphConfig, HallucinateConfig, PlanConfig, as_params
+from stages.domains import domain_spec
 from stages.hallucinate import hallucinate
 from stages.images import display_size, resize, save_gif, save_png, strip
 from stages.models import load_connectivity
@@ -179,7 +180,7 @@ def plan_stage(
     png = strip_path(outcome.info)
     if force or not png.exists():
         with h5py.File(outcome.info.path, "r") as f:
-            save_png(png, strip(display_size(f["images"][()], 64)))
+            save_png(png, strip(display_size(f["images"][()], domain_spec(graph.domain).image_size)))
     return outcome
 
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from artifacts.errors import HtmError
 from artifacts.keys import canonical_json
+from stages import progress
 from stages.domains import make_domain
 from stages.domains.base import Domain
 from stages.images import save_png
@@ -44,15 +45,16 @@ class Task:
 
 
 def held_out_task(domain: Domain, split: str, index: int, seed: int = 0) -> Task:
-    """Task `index` of a split; in `test`, even indices have the straight line blocked by the obstacle."""
+    """Task `index` of a split: `test` draws from a stream disjoint from training (the domain decides what
+    kind of task each index is), `train` from training context `index` of collection `seed`."""
     if split == "test":
-        context, start, goal = domain.sample_task(test_task_rng(index), blocked=index % 2 == 0)
+        context, start, goal = domain.sample_test_task(test_task_rng(index), index)
     elif split == "train":
         context = domain.sample_context(context_rng(seed, index))
         start, goal = _valid_pair(domain, context, train_task_rng(seed, index))
     else:
         raise HtmError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
-    return Task(domain.name, context, start, goal)
+    return Task(domain.spec.name, context, start, goal)
 
 
 def _valid_pair(
@@ -80,6 +82,8 @@ def task_from_json(data: Any, where: str) -> Task:
         problem = domain.validate_state(context, state)
         if problem:
             raise HtmError(f"{where}: the {role} state is invalid: {problem}")
+    for warning in domain.context_warnings(context):
+        progress.warn(f"{where}: {warning}")
     domain.close()
     return Task(
         domain=str(data["domain"]),

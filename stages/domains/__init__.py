@@ -1,26 +1,42 @@
-"""The simulated domains, looked up by name."""
+"""The simulated domains, looked up by name.
+
+Each domain is a package here exposing `SPEC` (its facts and defaults) and `make_domain()` (its
+simulator); adding a domain means adding its package and listing it in `_PACKAGES`.
+"""
 
 from __future__ import annotations
 
 import os
+from types import ModuleType
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from stages.domains.base import Domain  # noqa: E402
-from stages.domains.wall import WallDomain  # noqa: E402
+from stages.domains import wall  # noqa: E402
+from stages.domains.base import Domain, DomainSpec, PlanScores, TaskLabels  # noqa: E402
 
-DOMAINS: dict[str, type] = {WallDomain.name: WallDomain}
+_PACKAGES: dict[str, ModuleType] = {package.SPEC.name: package for package in (wall,)}
 
 
 def domain_names() -> list[str]:
-    return sorted(DOMAINS)
+    return sorted(_PACKAGES)
+
+
+def _package(name: str) -> ModuleType:
+    if name not in _PACKAGES:
+        raise ValueError(f"unknown domain {name!r}; known: {', '.join(domain_names())}")
+    return _PACKAGES[name]
+
+
+def domain_spec(name: str) -> DomainSpec:
+    """A domain's facts and defaults, without building its simulator; ValueError for an unknown name."""
+    spec: DomainSpec = _package(name).SPEC
+    return spec
 
 
 def make_domain(name: str) -> Domain:
-    if name not in DOMAINS:
-        raise ValueError(f"unknown domain {name!r}; known: {', '.join(domain_names())}")
-    domain: Domain = DOMAINS[name]()
+    """A fresh simulator of the domain; ValueError for an unknown name."""
+    domain: Domain = _package(name).make_domain()
     return domain
 
 
-__all__ = ["DOMAINS", "Domain", "WallDomain", "domain_names", "make_domain"]
+__all__ = ["Domain", "DomainSpec", "PlanScores", "TaskLabels", "domain_names", "domain_spec", "make_domain"]

@@ -1,10 +1,61 @@
-"""What every simulated domain offers to the pipeline."""
+"""What every simulated domain offers to the pipeline.
+
+A domain lives in its own package `stages/domains/<name>/` and exposes two names there: `SPEC`, a
+:class:`DomainSpec` with its fixed facts and defaults (importable without starting the simulator), and
+`make_domain()`, which builds its simulator, a :class:`Domain`. The registry in `stages/domains/__init__.py`
+lists the packages; the stages only ever talk to these two.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
 from typing import Any, Protocol
 
 import numpy as np
+
+TaskLabels = dict[str, bool | str]
+"""Per-task facts for the evaluation's records, e.g. {"blocked": True}. A bool label `x` is summarised as
+`x_tasks` and `x_success_rate` (over the tasks where it is true), a str label `x` with value `v` as
+`x_v_tasks` and `x_v_success_rate`."""
+
+
+@dataclass(frozen=True)
+class PlanScores:
+    """Quality of a visual plan read off its images, each in [0, 1] (NaN where a domain cannot tell)."""
+
+    fidelity: float
+    """Fraction of plan images that show a plausible scene of this context."""
+    feasibility: float
+    """Fraction of consecutive plan images that one action step can join."""
+    completeness: float
+    """1.0 when the plan's last image is one feasible step from the goal."""
+
+
+SCORE_NAMES = tuple(f.name for f in fields(PlanScores))
+
+
+@dataclass(frozen=True)
+class DomainSpec:
+    """The fixed facts of a domain and its defaults, known without building its simulator."""
+
+    name: str
+    action_dim: int
+    action_bound: float
+    """Actions are clipped to [-action_bound, action_bound] per axis."""
+    context_dim: int
+    state_dim: int
+    image_size: int
+    """Side in pixels of rendered observations (also the size of plan strips and videos)."""
+    success_threshold: float
+    """Default distance under which an episode counts as a success (reached at any step)."""
+    max_steps: int
+    replan_every: int
+    tight_threshold: float | None = None
+    """If set, episodes run on until this distance (or the step limit), and the evaluation also reports
+    `success_rate_tight`, the fraction that ended within it."""
+    presets: Mapping[str, Mapping[type, Mapping[str, Any]]] = field(default_factory=dict)
+    """Per preset and config class, the values that replace the shared preset values for this domain."""
 
 
 class Domain(Protocol):
@@ -14,54 +65,74 @@ class Domain(Protocol):
     ``*_to_json`` / ``*_from_json`` pairs translate them to and from the task-file format.
     """
 
-    name: str
-    action_dim: int
-    action_bound: float
-    """Actions are clipped to [-action_bound, action_bound] per axis."""
-    context_dim: int
-    state_dim: int
-    image_size: int
-    success_threshold: float
-    """Default distance under which a state counts as having reached the goal."""
-    max_steps: int
-    replan_every: int
-    metres_per_pixel: float
-    """Size of one pixel of a full-size observation."""
+    spec: DomainSpec
 
-    def sample_context(self, rng: np.random.Generator) -> np.ndarray: ...
+    def sample_context(self, rng: np.random.Generator) -> np.ndarray:
+        """A training-distribution context."""
+        ...
 
-    def sample_state(self, context: np.ndarray, rng: np.random.Generator) -> np.ndarray: ...
+    def sample_state(self, context: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """A valid state in `context`."""
+        ...
 
-    def sample_action(self, rng: np.random.Generator) -> np.ndarray: ...
+    def sample_actions(self, rng: np.random.Generator, length: int) -> np.ndarray:
+        """float32 (length, action_dim): the exploration policy of one collected trajectory."""
+        ...
 
-    def sample_task(
-        self, rng: np.random.Generator, blocked: bool
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+    def sample_test_task(
+        self, rng: np.random.Generator, index: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(context, start, goal) of held-out test task `index`, drawn from `rng` (a test-only stream)."""
+        ...
+
+    def task_labels(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> TaskLabels:
+        """What kind of task this is (see :data:`TaskLabels`), recorded per task by the evaluation."""
+        ...
 
     def validate_state(self, context: np.ndarray, state: np.ndarray) -> str | None:
         """Why `state` is impossible in `context`, or None when it is valid."""
         ...
 
-    def is_blocked(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> bool:
-        """Whether the obstacle stands in the straight line from start to goal."""
+    def context_warnings(self, context: np.ndarray) -> list[str]:
+        """Why a valid context lies outside what was trained on (empty when it is inside)."""
         ...
 
-    def reset(self, context: np.ndarray, state: np.ndarray) -> None: ...
+    def reset(self, context: np.ndarray, state: np.ndarray) -> None:
+        """Place the scene; raises ValueError when the state is invalid."""
+        ...
 
-    def step(self, action: np.ndarray) -> np.ndarray: ...
+    def step(self, action: np.ndarray) -> np.ndarray:
+        """Apply one action; returns the new state."""
+        ...
 
-    def render(self) -> np.ndarray: ...
+    def render(self) -> np.ndarray:
+        """uint8 (image_size, image_size, 3) observation of the current state."""
+        ...
 
-    def render_context(self) -> np.ndarray: ...
+    def render_context(self) -> np.ndarray:
+        """uint8 (image_size, image_size, 3) context image: the environment without the agent."""
+        ...
 
-    def distance(self, state: np.ndarray, goal: np.ndarray) -> float: ...
+    def distance(self, state: np.ndarray, goal: np.ndarray) -> float:
+        """The success measure, compared with the thresholds of the spec."""
+        ...
+
+    def plan_scores(self, plan: np.ndarray, context_image: np.ndarray, goal_image: np.ndarray) -> PlanScores:
+        """Scores of a plan (T, h, w, 3) against its context and goal images, all at the plan's size h."""
+        ...
 
     def context_to_json(self, context: np.ndarray) -> dict[str, Any]: ...
 
-    def context_from_json(self, data: dict[str, Any]) -> np.ndarray: ...
+    def context_from_json(self, data: dict[str, Any]) -> np.ndarray:
+        """Raises ValueError with a one-line reason when the data is no valid context."""
+        ...
 
     def state_to_json(self, state: np.ndarray) -> dict[str, Any]: ...
 
-    def state_from_json(self, data: dict[str, Any]) -> np.ndarray: ...
+    def state_from_json(self, data: dict[str, Any]) -> np.ndarray:
+        """Raises ValueError with a one-line reason when the data is no valid state."""
+        ...
 
-    def close(self) -> None: ...
+    def close(self) -> None:
+        """Free the renderer; rendering again restarts it."""
+        ...

@@ -5,7 +5,7 @@ from artifacts.store import Store
 from stages.collect import _context_file, _save_context, collect, collect_context
 from stages.config import CollectConfig, preset_config
 from stages.domains import make_domain
-from stages.domains.wall import INFLATED_HALF
+from stages.domains.wall.geometry import INFLATED_HALF
 from stages.seeds import context_rng
 
 CONFIG = CollectConfig(n_contexts=3, n_trajectories=2, trajectory_length=5)

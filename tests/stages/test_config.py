@@ -52,3 +52,9 @@ def test_paper_preset_keeps_the_papers_data_sizes() -> None:
     assert (collect.n_contexts, collect.n_trajectories, collect.trajectory_length) == (150, 50, 20)
     assert preset_config(CvaeConfig, "paper").image_size == 64
     assert preset_config(config.HallucinateConfig, "paper").n_samples == 300
+
+
+def test_a_domain_without_own_presets_gets_the_shared_values() -> None:
+    assert preset_config(CvaeConfig, "quick", "wall") == preset_config(CvaeConfig, "quick")
+    with pytest.raises(HtmError, match="unknown domain 'maze'"):
+        preset_config(CvaeConfig, "quick", "maze")

@@ -7,8 +7,8 @@ import torch
 
 from stages.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
 from stages.domains import make_domain
-from stages.domains.wall import INFLATED_HALF
-from stages.execute import Episode, Follower, run_episode, run_tasks
+from stages.domains.wall.geometry import INFLATED_HALF
+from stages.execute import Episode, Follower, aggregate, run_episode, run_tasks
 from stages.nets import InverseModel
 from stages.plan import Graph, Planner, VisualPlan, make_planner, prepare_graph
 from stages.specs import Models, PlanningSettings
@@ -95,7 +95,7 @@ def test_closed_loop_episode_respects_limits_and_physics(tiny_pipeline, tmp_path
     states = np.stack(episode.states)
     assert not np.any(np.all(np.abs(states - task.context) < INFLATED_HALF, axis=-1))
     assert np.all(np.abs(np.stack(episode.actions)) <= 0.05 + 1e-6)
-    assert episode.blocked
+    assert episode.labels == {"blocked": True}
     for plan in episode.plans:
         assert plan.nodes[0] == len(planner.graph.images) and plan.nodes[-1] == len(planner.graph.images) + 1
     assert set(episode.scores[0]) == {"fidelity", "feasibility", "completeness"}
@@ -196,3 +196,29 @@ def test_a_waypoint_the_controller_stalls_on_is_avoided_afterwards() -> None:
 def test_stalled_waypoints_stay_in_plans_when_avoidance_is_off() -> None:
     episode, planner = stuck_episode(avoid_stalled=False)
     assert episode.avoided == [] and planner.calls == [[], [], [], []]
+
+
+def finished(success: bool, labels: dict, tight: bool | None = None) -> Episode:
+    episode = Episode([], [], success=success, success_tight=tight, final_distance=0.5, labels=labels)
+    episode.scores.append({"fidelity": 1.0, "feasibility": 0.5, "completeness": 1.0})
+    return episode
+
+
+def test_aggregate_groups_tasks_by_their_labels() -> None:
+    episodes = [
+        finished(True, {"blocked": True, "detour": "pocket"}),
+        finished(False, {"blocked": True, "detour": "around"}),
+        finished(True, {"blocked": False, "detour": "none"}),
+    ]
+    summary = aggregate(episodes)
+    assert summary["blocked_tasks"] == 2 and summary["blocked_success_rate"] == 0.5
+    assert summary["detour_pocket_tasks"] == 1 and summary["detour_pocket_success_rate"] == 1.0
+    assert summary["detour_around_success_rate"] == 0.0
+    assert "success_rate_tight" not in summary
+    assert summary["feasibility"] == 0.5
+
+
+def test_aggregate_reports_the_tight_success_rate_when_the_domain_has_one() -> None:
+    summary = aggregate([finished(True, {}, tight=True), finished(True, {}, tight=False)])
+    assert summary["success_rate"] == 1.0 and summary["success_rate_tight"] == 0.5
+    assert finished(True, {}, tight=False).summary()["success_tight"] is False

@@ -1,4 +1,4 @@
-"""Block-wall domain: a green cube pushed around a table past a red wall, seen from straight above."""
+"""Block-wall simulation: a green cube pushed around a table past a red wall, seen from straight above."""
 
 from __future__ import annotations
 
@@ -7,16 +7,23 @@ from typing import Any
 import mujoco
 import numpy as np
 
-TABLE_HALF = 0.8
-BLOCK_HALF = 0.12
-WALL_HALF = np.array([0.06, 0.3])
-STATE_LIMIT = TABLE_HALF - BLOCK_HALF
-CONTEXT_LOW = np.array([-0.5, -0.26])
-CONTEXT_HIGH = np.array([0.5, 0.26])
-INFLATED_HALF = WALL_HALF + BLOCK_HALF
-FACE_GAP = 1e-6
-"""Distance kept between the block and a wall face it is stopped at, so float32 rounding cannot enter it."""
-MAX_TRIES = 10_000
+from stages.domains.base import PlanScores, TaskLabels
+from stages.domains.json_fields import read_pair
+from stages.domains.wall.geometry import (
+    BLOCK_HALF,
+    CONTEXT_HIGH,
+    CONTEXT_LOW,
+    FACE_GAP,
+    INFLATED_HALF,
+    MAX_TRIES,
+    STATE_LIMIT,
+    TABLE_HALF,
+    WALL_HALF,
+    overlaps,
+)
+from stages.domains.wall.scores import score_plan
+from stages.domains.wall.spec import SPEC
+from stages.domains.wall.tasks import is_blocked, sample_task
 
 _XML = f"""
 <mujoco model="wall">
@@ -48,54 +55,11 @@ _XML = f"""
 """
 
 
-def overlaps(context: np.ndarray, state: np.ndarray) -> bool:
-    """Whether the block at ``state`` overlaps the wall centred at ``context`` (open boxes)."""
-    gap = np.abs(np.asarray(state, np.float64) - np.asarray(context, np.float64))
-    return bool(np.all(gap < INFLATED_HALF))
-
-
-def segment_hits_box(start: np.ndarray, end: np.ndarray, centre: np.ndarray, half: np.ndarray) -> bool:
-    """Whether the segment from ``start`` to ``end`` passes through the open axis-aligned box."""
-    low, high = 0.0, 1.0
-    delta = end - start
-    for axis in range(2):
-        lo_face = centre[axis] - half[axis] - start[axis]
-        hi_face = centre[axis] + half[axis] - start[axis]
-        if delta[axis] == 0.0:
-            if not lo_face < 0.0 < hi_face:
-                return False
-            continue
-        t0, t1 = sorted((lo_face / delta[axis], hi_face / delta[axis]))
-        low, high = max(low, t0), min(high, t1)
-    return low < high
-
-
-def _pair(data: dict[str, Any], key: str) -> np.ndarray:
-    if not isinstance(data, dict) or key not in data:
-        raise ValueError(f"missing key {key!r}")
-    value = data[key]
-    try:
-        pair = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{key!r} must be a list of 2 numbers, got {value!r}") from error
-    if pair.shape != (2,) or not np.all(np.isfinite(pair)):
-        raise ValueError(f"{key!r} must be a list of 2 finite numbers, got {value!r}")
-    return pair.astype(np.float32)
-
-
 class WallDomain:
     """A kinematic cube that slides along, and never through, an axis-aligned wall."""
 
-    name = "wall"
-    action_dim = 2
-    action_bound = 0.05
-    context_dim = 2
-    state_dim = 2
-    image_size = 64
-    success_threshold = 0.24
-    max_steps = 500
-    replan_every = 200
-    metres_per_pixel = 2 * TABLE_HALF / image_size
+    spec = SPEC
+    metres_per_pixel = 2 * TABLE_HALF / SPEC.image_size
 
     def __init__(self) -> None:
         self.model = mujoco.MjModel.from_xml_string(_XML)
@@ -124,34 +88,25 @@ class WallDomain:
                 return state
         raise RuntimeError(f"no free state found next to wall at {context.tolist()}")
 
-    def sample_action(self, rng: np.random.Generator) -> np.ndarray:
-        return rng.uniform(-self.action_bound, self.action_bound, size=2).astype(np.float32)
+    def sample_actions(self, rng: np.random.Generator, length: int) -> np.ndarray:
+        """Independent uniform displacements, one per step."""
+        bound = self.spec.action_bound
+        return rng.uniform(-bound, bound, size=(length, 2)).astype(np.float32)
 
-    def sample_task(
-        self, rng: np.random.Generator, blocked: bool
+    def sample_test_task(
+        self, rng: np.random.Generator, index: int
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        accept = self.is_blocked if blocked else self._is_open_task
-        for _ in range(MAX_TRIES):
-            context = self.sample_context(rng)
-            start = self.sample_state(context, rng)
-            goal = self.sample_state(context, rng)
-            if accept(context, start, goal):
-                return context, start, goal
-        raise RuntimeError(f"no {'blocked' if blocked else 'open'} task found in {MAX_TRIES} tries")
+        """Even-numbered test tasks have the straight line blocked by the wall."""
+        return sample_task(self, rng, blocked=index % 2 == 0)
 
-    def is_blocked(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> bool:
-        """Start and goal on opposite sides of the wall, with the straight line between them through it."""
-        opposite = (start[0] - context[0]) * (goal[0] - context[0]) < 0.0
-        return (
-            opposite
-            and self.distance(start, goal) >= 0.5
-            and segment_hits_box(
-                start.astype(np.float64), goal.astype(np.float64), context.astype(np.float64), INFLATED_HALF
-            )
-        )
+    def task_labels(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> TaskLabels:
+        return {"blocked": is_blocked(context, start, goal)}
 
-    def _is_open_task(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> bool:
-        return self.distance(start, goal) >= 0.3
+    def context_warnings(self, context: np.ndarray) -> list[str]:
+        return []
+
+    def plan_scores(self, plan: np.ndarray, context_image: np.ndarray, goal_image: np.ndarray) -> PlanScores:
+        return score_plan(plan, context_image, goal_image)
 
     def validate_state(self, context: np.ndarray, state: np.ndarray) -> str | None:
         """An error message when ``state`` is off the table range or overlaps the wall, else None."""
@@ -174,7 +129,7 @@ class WallDomain:
         self._sync()
 
     def step(self, action: np.ndarray) -> np.ndarray:
-        move = np.clip(np.asarray(action, np.float64), -self.action_bound, self.action_bound)
+        move = np.clip(np.asarray(action, np.float64), -self.spec.action_bound, self.spec.action_bound)
         position = self._state.copy()
         for axis in range(2):
             position[axis] = self._move_along(position, axis, float(move[axis]))
@@ -232,7 +187,7 @@ class WallDomain:
 
     def _get_renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, self.image_size, self.image_size)
+            self._renderer = mujoco.Renderer(self.model, self.spec.image_size, self.spec.image_size)
             for flag in (
                 mujoco.mjtRndFlag.mjRND_SHADOW,
                 mujoco.mjtRndFlag.mjRND_REFLECTION,
@@ -249,7 +204,7 @@ class WallDomain:
         return {"wall_xy": [float(value) for value in context]}
 
     def context_from_json(self, data: dict[str, Any]) -> np.ndarray:
-        context = _pair(data, "wall_xy")
+        context = read_pair(data, "wall_xy")
         if np.any(np.abs(context) + WALL_HALF > TABLE_HALF):
             raise ValueError(f"'wall_xy' {context.tolist()} puts the wall off the table")
         return context
@@ -258,7 +213,7 @@ class WallDomain:
         return {"block_xy": [float(value) for value in state]}
 
     def state_from_json(self, data: dict[str, Any]) -> np.ndarray:
-        return _pair(data, "block_xy")
+        return read_pair(data, "block_xy")
 
     def close(self) -> None:
         if self._renderer is not None:

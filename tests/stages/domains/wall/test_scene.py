@@ -7,8 +7,12 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-from stages.domains import DOMAINS, domain_names, make_domain
-from stages.domains.wall import INFLATED_HALF, STATE_LIMIT, WallDomain, overlaps, segment_hits_box
+from stages.domains import domain_names, domain_spec, make_domain
+from stages.domains.segmentation import SceneGeometry
+from stages.domains.wall.geometry import INFLATED_HALF, STATE_LIMIT, overlaps, segment_hits_box
+from stages.domains.wall.scene import WallDomain
+from stages.domains.wall.scores import geometry
+from stages.domains.wall.tasks import sample_task
 
 CENTRE = np.array([0.0, 0.0], np.float32)
 
@@ -31,13 +35,15 @@ def _red(image: np.ndarray) -> np.ndarray:
 
 
 def test_registry_builds_wall_and_rejects_unknown_names() -> None:
-    assert domain_names() == ["wall"]
-    assert DOMAINS["wall"] is WallDomain
+    assert "wall" in domain_names()
     made = make_domain("wall")
     assert isinstance(made, WallDomain)
+    assert made.spec is domain_spec("wall")
     made.close()
-    with pytest.raises(ValueError, match="unknown domain 'maze'; known: wall"):
+    with pytest.raises(ValueError, match="unknown domain 'maze'; known: .*wall"):
         make_domain("maze")
+    with pytest.raises(ValueError, match="unknown domain 'maze'"):
+        domain_spec("maze")
 
 
 def test_random_walks_never_enter_the_wall(domain: WallDomain) -> None:
@@ -99,10 +105,6 @@ def test_actions_are_clipped(domain: WallDomain) -> None:
     domain.reset(CENTRE, np.array([-0.5, -0.5], np.float32))
     state = domain.step(np.array([-1.0, 3.0]))
     np.testing.assert_allclose(state, [-0.55, -0.45], atol=1e-6)
-    rng = np.random.default_rng(2)
-    actions = np.stack([domain.sample_action(rng) for _ in range(200)])
-    assert actions.shape == (200, 2) and actions.dtype == np.float32
-    assert np.all(np.abs(actions) <= domain.action_bound)
 
 
 def test_block_stays_on_the_table(domain: WallDomain) -> None:
@@ -141,7 +143,7 @@ def test_world_to_pixel_geometry(domain: WallDomain) -> None:
 
 @pytest.mark.parametrize("seed", range(50))
 def test_blocked_tasks_straddle_the_wall(domain: WallDomain, seed: int) -> None:
-    context, start, goal = domain.sample_task(np.random.default_rng(seed), blocked=True)
+    context, start, goal = sample_task(domain, np.random.default_rng(seed), blocked=True)
     for vector in (context, start, goal):
         assert vector.shape == (2,) and vector.dtype == np.float32
     assert (start[0] - context[0]) * (goal[0] - context[0]) < 0
@@ -155,10 +157,28 @@ def test_blocked_tasks_straddle_the_wall(domain: WallDomain, seed: int) -> None:
 def test_open_tasks_are_valid_and_far_enough(domain: WallDomain) -> None:
     rng = np.random.default_rng(3)
     for _ in range(50):
-        context, start, goal = domain.sample_task(rng, blocked=False)
+        context, start, goal = sample_task(domain, rng, blocked=False)
         assert domain.validate_state(context, start) is None
         assert domain.validate_state(context, goal) is None
         assert domain.distance(start, goal) >= 0.3
+
+
+def test_test_split_alternates_blocked_and_open_tasks(domain: WallDomain) -> None:
+    for index in range(6):
+        context, start, goal = domain.sample_test_task(np.random.default_rng(index), index)
+        assert domain.task_labels(context, start, goal) == {"blocked": index % 2 == 0}
+
+
+def test_exploration_is_uniform_within_the_action_bound(domain: WallDomain) -> None:
+    actions = domain.sample_actions(np.random.default_rng(0), 2000)
+    assert actions.shape == (2000, 2) and actions.dtype == np.float32
+    assert np.abs(actions).max() <= 0.05 and np.abs(actions).max() > 0.049
+    assert abs(float(actions.mean())) < 0.003
+
+
+def test_plan_scores_use_the_wall_scene_scale() -> None:
+    step = 0.05 * 2**0.5
+    assert geometry(32) == SceneGeometry(metres_per_pixel=1.6 / 32, block_side_m=0.24, max_step_m=step)
 
 
 def test_segment_hits_box_cases() -> None:

@@ -1,9 +1,9 @@
 """Plan-quality scores read off the images of a visual plan by colour segmentation.
 
-These scores are for evaluating plans in the block-wall domain (a green cube pushed around a red wall
-on a light grey table) and are never used for planning. Every threshold is expressed in pixels derived
-from the image size through :class:`SceneGeometry`, so plans made at a lower internal resolution are
-scored with the same rules.
+For domains that show a green block moved around red obstacles on a light grey table, seen from above;
+each such domain supplies its :class:`SceneGeometry` (block size, step length, image scale). The scores
+evaluate plans and are never used for planning. Every threshold is expressed in pixels derived from the
+image size through the geometry, so plans made at a lower internal resolution are scored with the same rules.
 
 Images are RGB arrays of shape (H, W, 3), a plan is an array (T, H, W, 3); uint8 in [0, 255] is expected,
 and floating-point images in [0, 1] are rescaled.
@@ -17,8 +17,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-DOMAIN_FIELD_OF_VIEW_M = 1.6
-"""Side of the square table area shown in a block-wall image (64 px at 0.025 m/px)."""
+from stages.domains.base import PlanScores
 
 COLOUR_MARGIN = 60
 """A pixel is green (red) when its G (R) channel exceeds both other channels by at least this much."""
@@ -29,8 +28,8 @@ MIN_COMPONENT_FRACTION = 0.15
 BLOCK_AREA_RANGE = (0.5, 1.6)
 """A faithful block's area lies within these multiples of the expected block area."""
 
-WALL_MIN_IOU = 0.6
-"""Least IoU between an image's red mask and the context's for the wall to count as unchanged."""
+OBSTACLE_MIN_IOU = 0.6
+"""Least IoU between an image's red mask and the context's for the obstacle to count as unchanged."""
 
 SEGMENT_SAMPLE_SPACING_PX = 0.25
 
@@ -40,13 +39,17 @@ class SceneGeometry:
     """Scale of the images being scored and the motion limits of one action step."""
 
     metres_per_pixel: float
-    block_side_m: float = 0.24
-    max_step_m: float = 0.05 * 2**0.5
+    block_side_m: float
+    max_step_m: float
+    """Longest displacement of the block in one action step."""
     step_tolerance_px: float = 1.0
 
     @classmethod
-    def for_image_size(cls, size_px: int, field_of_view_m: float = DOMAIN_FIELD_OF_VIEW_M) -> SceneGeometry:
-        return cls(metres_per_pixel=field_of_view_m / size_px)
+    def for_image_size(
+        cls, size_px: int, field_of_view_m: float, block_side_m: float, max_step_m: float
+    ) -> SceneGeometry:
+        """The geometry of square images of `size_px` showing `field_of_view_m` of the table."""
+        return cls(field_of_view_m / size_px, block_side_m, max_step_m)
 
     @property
     def expected_block_area_px(self) -> float:
@@ -64,13 +67,6 @@ class Component:
     area_px: int
     centroid: tuple[float, float]
     """(row, col) in pixels."""
-
-
-@dataclass(frozen=True)
-class PlanScores:
-    fidelity: float
-    feasibility: float
-    completeness: float
 
 
 def _as_int_rgb(images: np.ndarray) -> np.ndarray:
@@ -99,16 +95,9 @@ def red_mask(images: np.ndarray) -> np.ndarray:
     return _dominant_channel_mask(images, 0)
 
 
-def _geometry_for(image: np.ndarray, geometry: SceneGeometry | None) -> SceneGeometry:
-    return geometry if geometry is not None else SceneGeometry.for_image_size(np.asarray(image).shape[-2])
-
-
-def block_components(image: np.ndarray, geometry: SceneGeometry | None = None) -> list[Component]:
-    """Connected components (8-connected) of one image's green mask, largest first, specks dropped.
-
-    Without a geometry the domain's scale at this image size is assumed.
-    """
-    min_area = MIN_COMPONENT_FRACTION * _geometry_for(image, geometry).expected_block_area_px
+def block_components(image: np.ndarray, geometry: SceneGeometry) -> list[Component]:
+    """Connected components (8-connected) of one image's green mask, largest first, specks dropped."""
+    min_area = MIN_COMPONENT_FRACTION * geometry.expected_block_area_px
     mask = green_mask(image).astype(np.uint8)
     count, _, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
     components = [
@@ -139,7 +128,7 @@ def _dilated(mask: np.ndarray) -> np.ndarray:
     return cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)
 
 
-def wall_iou(image: np.ndarray, context_image: np.ndarray) -> float:
+def obstacle_iou(image: np.ndarray, context_image: np.ndarray) -> float:
     """IoU of the red masks of an image and the context, outside the (slightly dilated) block pixels.
 
     Two images without any red pixel agree perfectly (IoU 1).
@@ -154,11 +143,11 @@ def wall_iou(image: np.ndarray, context_image: np.ndarray) -> float:
 
 
 def is_faithful(image: np.ndarray, context_image: np.ndarray, geometry: SceneGeometry) -> bool:
-    """Exactly one block of plausible size, and the wall where the context has it."""
+    """Exactly one block of plausible size, and the obstacle where the context has it."""
     block = _single_block(image, geometry)
     if block is None or not _block_has_expected_size(block, geometry):
         return False
-    return wall_iou(image, context_image) >= WALL_MIN_IOU
+    return obstacle_iou(image, context_image) >= OBSTACLE_MIN_IOU
 
 
 def fidelity(plan: np.ndarray, context_image: np.ndarray, geometry: SceneGeometry) -> float:
@@ -168,8 +157,8 @@ def fidelity(plan: np.ndarray, context_image: np.ndarray, geometry: SceneGeometr
     return float(np.mean([is_faithful(image, context_image, geometry) for image in plan]))
 
 
-def segment_crosses_wall(start: tuple[float, float], end: tuple[float, float], wall_mask: np.ndarray) -> bool:
-    """Whether any point sampled densely along the straight segment from start to end lies in the wall.
+def segment_crosses(start: tuple[float, float], end: tuple[float, float], obstacle_mask: np.ndarray) -> bool:
+    """Whether any point sampled densely along the straight segment from start to end lies in the mask.
 
     Points are (row, col) in pixels; the endpoints are included.
     """
@@ -178,18 +167,18 @@ def segment_crosses_wall(start: tuple[float, float], end: tuple[float, float], w
     t = np.linspace(0.0, 1.0, count)
     rows = np.rint(start[0] + t * (end[0] - start[0])).astype(int)
     cols = np.rint(start[1] + t * (end[1] - start[1])).astype(int)
-    height, width = wall_mask.shape
+    height, width = obstacle_mask.shape
     rows = np.clip(rows, 0, height - 1)
     cols = np.clip(cols, 0, width - 1)
-    return bool(wall_mask[rows, cols].any())
+    return bool(obstacle_mask[rows, cols].any())
 
 
 def _one_step_between(
-    start: Component, end: Component, wall_mask: np.ndarray, geometry: SceneGeometry
+    start: Component, end: Component, obstacle_mask: np.ndarray, geometry: SceneGeometry
 ) -> bool:
     if math.dist(start.centroid, end.centroid) > geometry.max_step_px:
         return False
-    return not segment_crosses_wall(start.centroid, end.centroid, wall_mask)
+    return not segment_crosses(start.centroid, end.centroid, obstacle_mask)
 
 
 def is_one_step_feasible(
@@ -198,7 +187,7 @@ def is_one_step_feasible(
     """Whether the block moves from image to next_image in one action step.
 
     Both images must show exactly one block, and its centroid may move at most ``max_step_px`` without
-    the straight path crossing the context's wall.
+    the straight path crossing the context's obstacle.
     """
     start = _single_block(image, geometry)
     end = _single_block(next_image, geometry)

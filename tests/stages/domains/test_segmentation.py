@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from stages.plan_scores import (
+from stages.domains.segmentation import (
     PlanScores,
     SceneGeometry,
     block_components,
@@ -27,12 +27,13 @@ RED = (200, 0, 0)
 Box = tuple[int, int, int, int]
 """(top row, left col, height, width) in pixels."""
 
-GEOMETRY_64 = SceneGeometry(metres_per_pixel=1.6 / 64)
+STEP_M = 0.05 * 2**0.5
+GEOMETRY_64 = SceneGeometry(metres_per_pixel=1.6 / 64, block_side_m=0.24, max_step_m=STEP_M)
 WALL_64: Box = (20, 30, 24, 5)
 BLOCK_64 = 10
 PATH_64 = [(27, 12), (15, 12), (5, 22), (5, 40), (15, 48), (27, 48)]
 
-GEOMETRY_32 = SceneGeometry(metres_per_pixel=2 * 1.6 / 64)
+GEOMETRY_32 = SceneGeometry(metres_per_pixel=2 * 1.6 / 64, block_side_m=0.24, max_step_m=STEP_M)
 WALL_32: Box = (10, 15, 12, 3)
 BLOCK_32 = 5
 PATH_32 = [(13, 5), (2, 5), (2, 25), (13, 25)]
@@ -100,7 +101,7 @@ def goal(clean_positions: list[tuple[int, int]]) -> np.ndarray:
 def test_geometry_in_pixels() -> None:
     assert GEOMETRY_64.expected_block_area_px == pytest.approx(9.6**2)
     assert GEOMETRY_64.max_step_px == pytest.approx(0.05 * 2**0.5 / 0.025 + 1.0)
-    assert SceneGeometry.for_image_size(32) == GEOMETRY_32
+    assert SceneGeometry.for_image_size(32, 1.6, 0.24, STEP_M) == GEOMETRY_32
 
 
 def test_masks_separate_colours() -> None:
@@ -166,7 +167,7 @@ def test_missing_or_moved_wall_is_unfaithful(context: np.ndarray) -> None:
     assert fidelity(plan, context, GEOMETRY_64) == pytest.approx(0.25)
 
 
-LONG_STEPS_64 = SceneGeometry(metres_per_pixel=GEOMETRY_64.metres_per_pixel, max_step_m=0.5)
+LONG_STEPS_64 = SceneGeometry(GEOMETRY_64.metres_per_pixel, block_side_m=0.24, max_step_m=0.5)
 
 
 def test_block_drawn_over_wall_keeps_wall_agreement_but_is_infeasible(context: np.ndarray) -> None:
