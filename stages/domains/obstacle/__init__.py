@@ -1,0 +1,20 @@
+"""The obstacle domain: a green block pushed around a red chain of three capsule links, whose joints are
+the context."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from stages.domains.obstacle.spec import SPEC
+
+if TYPE_CHECKING:
+    from stages.domains.base import Domain
+
+
+def make_domain() -> Domain:
+    from stages.domains.obstacle.scene import ObstacleDomain
+
+    return ObstacleDomain()
+
+
+__all__ = ["SPEC", "make_domain"]

@@ -1,0 +1,21 @@
+"""Obstacle-domain plan scores: colour segmentation of the green block and the red chain."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stages.domains.base import PlanScores
+from stages.domains.obstacle.geometry import BLOCK_HALF, TABLE_HALF
+from stages.domains.obstacle.spec import SPEC
+from stages.domains.segmentation import SceneGeometry
+from stages.domains.segmentation import score_plan as score_segmented_plan
+
+
+def geometry(size_px: int) -> SceneGeometry:
+    """The obstacle scene at `size_px` x `size_px` pixels."""
+    return SceneGeometry.for_image_size(size_px, 2 * TABLE_HALF, 2 * BLOCK_HALF, SPEC.action_bound * 2**0.5)
+
+
+def score_plan(plan: np.ndarray, context_image: np.ndarray, goal_image: np.ndarray) -> PlanScores:
+    size = np.asarray(context_image).shape[-2]
+    return score_segmented_plan(plan, context_image, goal_image, geometry(size))
