@@ -135,3 +135,41 @@ def test_hallucinate_then_build_graph_with_and_without_rejection(tiny_pipeline, 
     everything = json.loads(kept_all.stdout)
     assert everything["nodes"] == 40 and everything["rejected"] == 0 and everything["rejected_sheet"] is None
     assert everything["id"] != built["id"]
+
+
+def test_obstacle_domain_through_the_command_line(tmp_path: Path) -> None:
+    """`htm run --domain obstacle --preset tiny`, then each stage command on the store it made."""
+    store = tmp_path / "store"
+    run = htm("run", "--domain", "obstacle", "--preset", "tiny", "--json", store=store)
+    assert run.returncode == 0, run.stderr
+    payload = json.loads(run.stdout)
+    assert payload["tasks"] == 2 and 0.0 <= payload["success_rate_tight"] <= payload["success_rate"] <= 1.0
+    assert payload["detour_leave_pocket_tasks"] == 1 and payload["blocked_tasks"] >= 1
+    collected = json.loads(
+        htm("collect", "--domain", "obstacle", "--preset", "tiny", "--json", store=store).stdout
+    )
+    assert collected["cached"] and collected["id"] == payload["stages"]["collect"]["id"]
+    evaluated = json.loads(
+        htm("evaluate", "--domain", "obstacle", "--preset", "tiny", "--json", store=store).stdout
+    )
+    assert evaluated["cached"] and evaluated["id"] == payload["id"]
+
+    d = tmp_path / "task"
+    made = htm("task", "--domain", "obstacle", "--split", "test", "--index", "4", "--out", str(d), "--json")
+    assert made.returncode == 0, made.stderr
+    task = json.loads(made.stdout)
+    assert task["blocked"] is True and task["detour"] == "far_end" and len(task["context"]["joints_xy"]) == 4
+    executed = htm("execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store)
+    assert executed.returncode == 0, executed.stderr
+    result = json.loads(executed.stdout)
+    assert result["detour"] == "far_end" and isinstance(result["success_tight"], bool)
+    assert result["closest_distance"] <= result["final_distance"]
+    assert Path(result["video"]).stat().st_size > 0 and cv2.imread(result["plan_strip"]) is not None
+
+    untrained = json.loads((d / "task.json").read_text())
+    untrained["context"]["joints_xy"] = [[-1.2, -1.2], [1.2, -1.2], [1.2, 1.2], [-1.2, 1.2]]
+    untrained.update(start={"block_xy": [0.0, 0.0]}, goal={"block_xy": [0.5, 0.5]}, max_steps=3)
+    (tmp_path / "big.json").write_text(json.dumps(untrained))
+    warned = htm("execute", "--task", str(tmp_path / "big.json"), "--preset", "tiny", "--json", store=store)
+    assert warned.returncode == 0, warned.stderr
+    assert "outside what was trained on" in warned.stderr

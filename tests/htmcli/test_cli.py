@@ -223,3 +223,28 @@ def test_bad_plausibility_settings(tmp_path: Path, option: str, value: str) -> N
     result = htm("train-cpc", option, value, store=tmp_path / "s")
     assert_one_line_error(result, option)
     assert not (tmp_path / "s").exists()
+
+
+def test_bad_obstacle_task_files_get_one_line_errors(tmp_path: Path) -> None:
+    chain = [[-0.4, -0.4], [0.4, -0.4], [0.4, 0.4], [-0.4, 0.4]]
+
+    def task(joints: list, start: list) -> str:
+        return json.dumps(
+            {
+                "domain": "obstacle",
+                "context": {"joints_xy": joints},
+                "start": {"block_xy": start},
+                "goal": {"block_xy": [1.0, 1.0]},
+            }
+        )
+
+    cases = {
+        "off.json": (task([[0, 0], [0.5, 0], [0.5, 1.5], [0, 1.5]], [-1, -1]), "off the table"),
+        "short.json": (task([[0, 0], [0.1, 0], [0.1, 0.5], [0, 0.5]], [-1, -1]), "shorter than the capsule"),
+        "inside.json": (task(chain, [0.4, 0.0]), "start state is invalid: block at [0.4, 0.0] overlaps"),
+        "three.json": (task(chain[:3], [-1, -1]), "must be a list of 4"),
+    }
+    for name, (text, fragment) in cases.items():
+        path = tmp_path / name
+        path.write_text(text)
+        assert_one_line_error(htm("execute", "--task", str(path), store=tmp_path / "s"), fragment)

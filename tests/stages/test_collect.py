@@ -5,6 +5,7 @@ from artifacts.store import Store
 from stages.collect import _context_file, _save_context, collect, collect_context
 from stages.config import CollectConfig, preset_config
 from stages.domains import make_domain
+from stages.domains.obstacle.geometry import overlaps_many
 from stages.domains.wall.geometry import INFLATED_HALF
 from stages.seeds import context_rng
 
@@ -56,3 +57,22 @@ def test_any_number_of_workers_writes_the_same_dataset(tmp_path) -> None:
     with h5py.File(one.info.path) as a, h5py.File(three.info.path) as b:
         for name in ("observations", "actions", "states", "contexts/images", "contexts/params"):
             assert np.array_equal(a[name][()], b[name][()]), name
+
+
+def test_no_obstacle_frame_has_the_block_inside_the_chain(store: Store) -> None:
+    """Every collected state is checked exactly and with MuJoCo's collision detection."""
+    config = CollectConfig(n_contexts=4, n_trajectories=4, trajectory_length=40)
+    outcome = collect(store, "obstacle", config, seed=0)
+    with h5py.File(outcome.info.path) as f:
+        states, contexts = f["states"][()], f["contexts/params"][()]
+        assert f["actions"].shape == (4, 4, 40, 2) and np.abs(f["actions"][()]).max() <= 0.1
+        assert contexts.shape == (4, 8)
+    domain = make_domain("obstacle")
+    for context, trajectories in zip(contexts, states, strict=True):
+        assert not overlaps_many(trajectories.reshape(-1, 2), context).any()
+        for state in trajectories.reshape(-1, 2):
+            domain.reset(context, state)
+            assert domain.penetration() == 0.0
+    moved = np.linalg.norm(states[:, :, -1] - states[:, :, 0], axis=-1)
+    assert np.median(moved) > 0.1
+    domain.close()

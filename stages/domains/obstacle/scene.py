@@ -55,6 +55,10 @@ DEFAULT_CONTEXT = geo.chain_from_shape(np.array([-0.4, -0.4]), 0.0, np.full(3, 0
 """A U open to the left, shown until the first reset."""
 
 
+EDGE_TOLERANCE = 1e-6
+"""A block stopped at the table's edge may lie this far past it after float32 rounding."""
+
+
 class ObstacleDomain:
     """A kinematic square block that slides along, and never through, a chain of three capsules."""
 
@@ -117,11 +121,11 @@ class ObstacleDomain:
         state = np.asarray(state, np.float64)
         if state.shape != (2,) or not np.all(np.isfinite(state)):
             return f"block position must be 2 finite numbers, got {state.tolist()}"
-        if np.any(np.abs(state) > geo.STATE_LIMIT):
+        if np.any(np.abs(state) > geo.STATE_LIMIT + EDGE_TOLERANCE):
             limit = geo.STATE_LIMIT
-            return f"block position {state.tolist()} is outside [-{limit:g}, {limit:g}]^2"
+            return f"block position {np.round(state, 4).tolist()} is outside [-{limit:g}, {limit:g}]^2"
         if geo.overlaps(context, state):
-            return f"block at {state.tolist()} overlaps the obstacle"
+            return f"block at {np.round(state, 4).tolist()} overlaps the obstacle"
         return None
 
     def reset(self, context: np.ndarray, state: np.ndarray) -> None:
@@ -144,6 +148,7 @@ class ObstacleDomain:
         return self._state.copy()
 
     def _place_links(self) -> None:
+        """Size and pose each capsule; its collision bounds (rbound, aabb) are resized with it."""
         starts, ends = geo.links_of(self._context)
         for geom, mocap, start, end in zip(self._link_geoms, self._link_mocaps, starts, ends, strict=True):
             half_length = max(float(np.linalg.norm(end - start)) / 2, 1e-6)
@@ -153,6 +158,7 @@ class ObstacleDomain:
             mujoco.mju_mulQuat(quat, turn, _LIE_FLAT)
             self.model.geom_size[geom, :2] = (geo.LINK_RADIUS, half_length)
             self.model.geom_rbound[geom] = geo.LINK_RADIUS + half_length
+            self.model.geom_aabb[geom, 3:] = (geo.LINK_RADIUS, geo.LINK_RADIUS, geo.LINK_RADIUS + half_length)
             self.data.mocap_pos[mocap] = (*(0.5 * (start + end)), geo.BLOCK_HALF)
             self.data.mocap_quat[mocap] = quat
 
