@@ -58,3 +58,13 @@ def test_a_domain_without_own_presets_gets_the_shared_values() -> None:
     assert preset_config(CvaeConfig, "quick", "wall") == preset_config(CvaeConfig, "quick")
     with pytest.raises(HtmError, match="unknown domain 'maze'"):
         preset_config(CvaeConfig, "quick", "maze")
+
+
+def test_a_domain_replaces_only_its_own_preset_values() -> None:
+    collect = preset_config(config.CollectConfig, "quick", "obstacle")
+    assert (collect.n_contexts, collect.n_trajectories, collect.trajectory_length) == (150, 10, 20)
+    assert preset_config(config.CollectConfig, "quick", "obstacle", n_contexts=7).n_contexts == 7
+    assert preset_config(CvaeConfig, "quick", "obstacle") == preset_config(CvaeConfig, "quick")
+    paper = preset_config(config.CollectConfig, "paper", "obstacle")
+    assert (paper.n_contexts, paper.n_trajectories, paper.trajectory_length) == (400, 30, 100)
+    assert preset_config(config.HallucinateConfig, "paper", "obstacle").n_samples == 500
