@@ -1,4 +1,8 @@
-"""Reading and writing arrays, images and network weights inside an artifact."""
+"""Reading and writing arrays, images and network weights inside an artifact.
+
+Every non-empty, non-scalar dataset is chunked and carries HDF5's fletcher32 checksum per chunk, so a damaged
+chunk fails to read (and `htm verify` finds it); images and large arrays (graph matrices) are also compressed.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +17,19 @@ from artifacts.errors import HtmError
 if TYPE_CHECKING:
     import torch
 
+COMPRESS_FROM_BYTES = 1 << 16
+"""Arrays at least this large (besides images, always compressed) are stored compressed."""
+
+
+def storage_options(data: np.ndarray, chunks: tuple[int, ...] | None = None, compress: bool = False) -> dict:
+    """create_dataset keywords: chunked with checksums (and compressed when asked), where HDF5 allows it."""
+    if data.ndim == 0 or data.size == 0:
+        return {}
+    options: dict[str, Any] = {"chunks": chunks or True, "fletcher32": True}
+    if compress:
+        options |= {"compression": "lzf", "shuffle": data.dtype.kind == "f"}
+    return options
+
 
 def write_images(group: h5py.Group, name: str, images: np.ndarray) -> None:
     """uint8 (..., H, W, 3) RGB, chunked a few frames at a time and compressed."""
@@ -20,8 +37,8 @@ def write_images(group: h5py.Group, name: str, images: np.ndarray) -> None:
         raise ValueError(f"images must be uint8 (..., H, W, 3), got {images.dtype} {images.shape}")
     lead = images.shape[:-3]
     chunk_lead = tuple(1 for _ in lead[:-1]) + ((min(lead[-1], 32),) if lead else ())
-    chunks = chunk_lead + images.shape[-3:] if images.size else None
-    group.create_dataset(name, data=images, chunks=chunks, compression="lzf" if images.size else None)
+    chunks = chunk_lead + images.shape[-3:]
+    group.create_dataset(name, data=images, **storage_options(images, chunks, compress=True))
 
 
 def write_array(group: h5py.Group, name: str, array: np.ndarray) -> None:
@@ -30,7 +47,8 @@ def write_array(group: h5py.Group, name: str, array: np.ndarray) -> None:
     if data.dtype.kind == "f":
         with np.errstate(over="ignore"):
             data = data.astype(np.float32)
-    group.create_dataset(name, data=data)
+    big = data.nbytes >= COMPRESS_FROM_BYTES
+    group.create_dataset(name, data=data, **storage_options(data, compress=big))
 
 
 def write_json_attr(node: h5py.Group | h5py.Dataset, name: str, value: Any) -> None:
@@ -47,7 +65,8 @@ def write_module(group: h5py.Group, module: torch.nn.Module, hparams: dict[str, 
     """The weights as datasets plus every hyperparameter needed to rebuild the network."""
     write_json_attr(group, "hparams", hparams)
     for name, tensor in module.state_dict().items():
-        group.create_dataset(name, data=tensor.detach().cpu().numpy())
+        data = tensor.detach().cpu().numpy()
+        group.create_dataset(name, data=data, **storage_options(data))
 
 
 def read_module(group: h5py.Group) -> tuple[dict[str, Any], dict[str, torch.Tensor]]:

@@ -20,7 +20,7 @@ import h5py
 from artifacts.errors import HtmError
 from artifacts.keys import artifact_id
 
-HTM_FORMAT = "1.0"
+HTM_FORMAT = "1.1"
 """MAJOR.MINOR of the file layout; a reader refuses files of a newer major."""
 
 KINDS = (
@@ -35,6 +35,7 @@ KINDS = (
     "evaluation",
 )
 WORK_DIR = ".work"
+STORE_LOCK = "store.lock"
 
 
 def htm_version() -> str:
@@ -125,20 +126,45 @@ class Store:
         path.mkdir(parents=True, exist_ok=True)
         return path
 
+    def artifact_files(self, info: ArtifactInfo) -> list[Path]:
+        """The artifact's `.h5` and the files written beside it (contact sheets, strips, videos)."""
+        folder = info.path.parent
+        return sorted(p for p in folder.glob(f"{info.id}*") if p.name[len(info.id)] in ".-")
+
     def clear_work(self, key: str) -> None:
         shutil.rmtree(self.root / WORK_DIR / key, ignore_errors=True)
 
     @contextmanager
     def lock(self, key: str, label: str) -> Iterator[None]:
-        """Hold the per-key lock; a second process computing the same artifact waits for the first."""
+        """Hold the per-key lock; a second process computing the same artifact waits for the first.
+
+        A computing stage also holds the store's lock shared, so `htm gc` and `htm rm` (which hold it
+        exclusively) never remove anything while a stage runs.
+        """
+        tidying = "htm gc or htm rm is tidying the store"
+        computing = f"another htm process is computing {label}"
+        with (
+            self._flock(STORE_LOCK, fcntl.LOCK_SH, tidying),
+            self._flock(f"{key}.lock", fcntl.LOCK_EX, computing),
+        ):
+            yield
+
+    @contextmanager
+    def exclusive(self) -> Iterator[None]:
+        """Hold the store's lock alone: no stage computes while it is held."""
+        with self._flock(STORE_LOCK, fcntl.LOCK_EX, "a stage is computing in this store"):
+            yield
+
+    @contextmanager
+    def _flock(self, name: str, mode: int, waiting_for: str) -> Iterator[None]:
         lock_dir = self.root / WORK_DIR
         lock_dir.mkdir(parents=True, exist_ok=True)
-        with open(lock_dir / f"{key}.lock", "w") as handle:
+        with open(lock_dir / name, "a") as handle:
             try:
-                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                fcntl.flock(handle, mode | fcntl.LOCK_NB)
             except BlockingIOError:
-                print(f"waiting: another htm process is computing {label}", file=sys.stderr)
-                fcntl.flock(handle, fcntl.LOCK_EX)
+                print(f"waiting: {waiting_for}", file=sys.stderr)
+                fcntl.flock(handle, mode)
             try:
                 yield
             finally:

@@ -9,7 +9,8 @@ from collections.abc import Callable
 import typer
 
 from artifacts.errors import HtmError
-from htmcli import data, evaluation, inspect, planning, train
+from htmcli import data, evaluation, inspect, maintenance, planning, train
+from stages.runner import is_disk_full
 
 app = typer.Typer(
     name="htm",
@@ -35,6 +36,9 @@ COMMANDS: dict[str, Callable[..., None]] = {
     "run": evaluation.run_command,
     "ls": inspect.ls_command,
     "show": inspect.show_command,
+    "verify": maintenance.verify_command,
+    "gc": maintenance.gc_command,
+    "rm": maintenance.rm_command,
 }
 for name, function in COMMANDS.items():
     app.command(name)(function)
@@ -56,8 +60,12 @@ def main() -> None:
     except Exception as exc:  # noqa: BLE001
         if debug:
             raise
-        print(
-            f"htm: error: {type(exc).__name__}: {exc} (rerun with HTM_DEBUG=1 for the traceback)",
-            file=sys.stderr,
-        )
+        print(f"htm: error: {unexpected_error_line(exc)}", file=sys.stderr)
         sys.exit(1)
+
+
+def unexpected_error_line(exc: Exception) -> str:
+    if isinstance(exc, OSError) and is_disk_full(exc):
+        where = f" writing {exc.filename}" if exc.filename else ""
+        return f"the disk is full{where}; free space and run the command again"
+    return f"{type(exc).__name__}: {exc} (rerun with HTM_DEBUG=1 for the traceback)"

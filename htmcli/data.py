@@ -17,6 +17,7 @@ from htmcli.options import (
     SeedOpt,
     StoreOpt,
     WorkersOpt,
+    at_least,
 )
 from htmcli.session import Session
 from stages.config import CollectConfig, field_help, preset_config
@@ -24,13 +25,15 @@ from stages.domains import make_domain
 from stages.tasks import SPLITS, held_out_task, write_task_dir
 
 
+def _positive(cls: type, name: str, flag: str) -> object:
+    return typer.Option(flag, help=field_help(cls, name), callback=at_least(1, flag))
+
+
 def collect_command(
     domain: DomainOpt = "wall",
-    contexts: Annotated[int | None, typer.Option(help=field_help(CollectConfig, "n_contexts"))] = None,
-    trajectories: Annotated[
-        int | None, typer.Option(help=field_help(CollectConfig, "n_trajectories"))
-    ] = None,
-    length: Annotated[int | None, typer.Option(help=field_help(CollectConfig, "trajectory_length"))] = None,
+    contexts: Annotated[int | None, _positive(CollectConfig, "n_contexts", "--contexts")] = None,
+    trajectories: Annotated[int | None, _positive(CollectConfig, "n_trajectories", "--trajectories")] = None,
+    length: Annotated[int | None, _positive(CollectConfig, "trajectory_length", "--length")] = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,

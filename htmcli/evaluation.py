@@ -24,6 +24,7 @@ from htmcli.options import (
     SeedOpt,
     StoreOpt,
     WorkersOpt,
+    at_least,
 )
 from htmcli.planning import (
     AvoidStalled,
@@ -48,7 +49,10 @@ from stages.precision import resolve as resolve_precision
 from stages.tasks import held_out_tasks, read_tasks
 
 TaskFile = Annotated[Path | None, typer.Option(help="Run these tasks instead of the held-out test tasks.")]
-Tasks = Annotated[int | None, typer.Option("--tasks", help=field_help(EvaluateConfig, "n_tasks"))]
+Tasks = Annotated[
+    int | None,
+    typer.Option("--tasks", help=field_help(EvaluateConfig, "n_tasks"), callback=at_least(1, "--tasks")),
+]
 
 
 def evaluate_command(

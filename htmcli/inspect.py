@@ -15,7 +15,7 @@ from htmcli.options import JsonOpt, StoreOpt
 from htmcli.session import Session
 
 
-def _size(n: int) -> str:
+def human_size(n: int) -> str:
     for unit in ("B", "KiB", "MiB", "GiB"):
         if n < 1024 or unit == "GiB":
             return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
@@ -53,7 +53,7 @@ def ls_command(
         inputs = " ".join(
             f"{role}={ref.get('kind', '')}-{ref.get('key', '')[:12]}" for role, ref in info.inputs.items()
         )
-        table.add_row(info.kind, info.id, info.domain, info.created, _size(info.size_bytes), inputs)
+        table.add_row(info.kind, info.id, info.domain, info.created, human_size(info.size_bytes), inputs)
     Console(width=200).print(table)
 
 

@@ -2,12 +2,29 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, TypeVar
 
 import typer
 
+from artifacts.errors import HtmError
 from stages.config import PRESETS, CvaeConfig, field_help
+
+N = TypeVar("N", int, float)
+
+
+def at_least(low: float, flag: str, *, strictly: bool = False) -> Callable[[N | None], N | None]:
+    """An option callback refusing values below `low` (or equal to it, `strictly`), checked while parsing."""
+
+    def check(value: N | None) -> N | None:
+        if value is not None and (value < low or (strictly and value == low)):
+            bound = f"more than {low:g}" if strictly else f"at least {low:g}"
+            raise HtmError(f"{flag} must be {bound}, got {value:g}")
+        return value
+
+    return check
+
 
 StoreOpt = Annotated[
     Path | None,

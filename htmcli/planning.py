@@ -25,6 +25,7 @@ from htmcli.options import (
     QuietOpt,
     SeedOpt,
     StoreOpt,
+    at_least,
 )
 from htmcli.session import Session, device
 from stages.config import (
@@ -44,7 +45,12 @@ from stages.tasks import read_tasks
 
 C = TypeVar("C")
 ImagePath = Annotated[Path, typer.Option(help="A PNG or JPEG image.")]
-Samples = Annotated[int | None, typer.Option("--samples", help=field_help(HallucinateConfig, "n_samples"))]
+Samples = Annotated[
+    int | None,
+    typer.Option(
+        "--samples", help=field_help(HallucinateConfig, "n_samples"), callback=at_least(1, "--samples")
+    ),
+]
 Weight = Annotated[str | None, typer.Option(help=field_help(GraphConfig, "weight"))]
 Prune = Annotated[bool | None, typer.Option(help=field_help(PlanConfig, "prune"))]
 RejectImplausible = Annotated[
@@ -54,10 +60,22 @@ RejectImplausible = Annotated[
     ),
 ]
 Slack = Annotated[float | None, typer.Option("--slack", help=field_help(PlanConfig, "prune_slack"))]
-MaxSteps = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "max_steps"))]
-ReplanEvery = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "replan_every"))]
-Threshold = Annotated[float | None, typer.Option(help=field_help(ExecuteConfig, "threshold"))]
-Lookahead = Annotated[int | None, typer.Option(help=field_help(ExecuteConfig, "lookahead"))]
+MaxSteps = Annotated[
+    int | None,
+    typer.Option(help=field_help(ExecuteConfig, "max_steps"), callback=at_least(0, "--max-steps")),
+]
+ReplanEvery = Annotated[
+    int | None,
+    typer.Option(help=field_help(ExecuteConfig, "replan_every"), callback=at_least(0, "--replan-every")),
+]
+Threshold = Annotated[
+    float | None,
+    typer.Option(help=field_help(ExecuteConfig, "threshold"), callback=at_least(0, "--threshold")),
+]
+Lookahead = Annotated[
+    int | None,
+    typer.Option(help=field_help(ExecuteConfig, "lookahead"), callback=at_least(0, "--lookahead")),
+]
 ReachMargin = Annotated[float | None, typer.Option(help=field_help(ExecuteConfig, "reach_margin"))]
 AvoidStalled = Annotated[
     bool | None,

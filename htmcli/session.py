@@ -26,7 +26,12 @@ class Session:
     @classmethod
     def open(cls, store: Path | None, json_mode: bool, quiet: bool) -> Session:
         progress.configure(quiet)
-        return cls(Store(store or default_store_root()), json_mode)
+        root = store or default_store_root()
+        if root.exists() and not root.is_dir():
+            raise HtmError(
+                f"the store {root} is a file, not a folder; pass --store with a folder (created if missing)"
+            )
+        return cls(Store(root), json_mode)
 
     def resolve(self, ref: str | None, kind: str, domain: str | None = None) -> ArtifactInfo:
         info = self.store.resolve(ref, kind, domain)

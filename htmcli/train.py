@@ -18,22 +18,27 @@ from htmcli.options import (
     QuietOpt,
     SeedOpt,
     StoreOpt,
+    at_least,
 )
 from htmcli.session import Session, device
 from stages.config import CpcConfig, CvaeConfig, InverseConfig, field_help, preset_config
 
 
-def _help(cls: type, name: str) -> object:
-    return typer.Option(help=field_help(cls, name))
+def _help(cls: type, name: str, low: float | None = None, *, strictly: bool = False) -> object:
+    """The option of a config field; with `low`, values below it (or at it, `strictly`) are refused."""
+    if low is None:
+        return typer.Option(help=field_help(cls, name))
+    flag = "--" + name.replace("_", "-")
+    return typer.Option(flag, help=field_help(cls, name), callback=at_least(low, flag, strictly=strictly))
 
 
 def train_cvae_command(
     dataset: DatasetRef = None,
-    epochs: Annotated[int | None, _help(CvaeConfig, "epochs")] = None,
-    batches_per_epoch: Annotated[int | None, _help(CvaeConfig, "batches_per_epoch")] = None,
-    image_size: Annotated[int | None, _help(CvaeConfig, "image_size")] = None,
-    latent_dim: Annotated[int | None, _help(CvaeConfig, "latent_dim")] = None,
-    sigma: Annotated[float | None, _help(CvaeConfig, "sigma")] = None,
+    epochs: Annotated[int | None, _help(CvaeConfig, "epochs", 1)] = None,
+    batches_per_epoch: Annotated[int | None, _help(CvaeConfig, "batches_per_epoch", 1)] = None,
+    image_size: Annotated[int | None, _help(CvaeConfig, "image_size", 8)] = None,
+    latent_dim: Annotated[int | None, _help(CvaeConfig, "latent_dim", 1)] = None,
+    sigma: Annotated[float | None, _help(CvaeConfig, "sigma", 0, strictly=True)] = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -65,11 +70,11 @@ def train_cvae_command(
 def train_cpc_command(
     dataset: DatasetRef = None,
     cvae: CvaeRef = None,
-    epochs: Annotated[int | None, _help(CpcConfig, "epochs")] = None,
-    batches_per_epoch: Annotated[int | None, _help(CpcConfig, "batches_per_epoch")] = None,
-    min_k: Annotated[int | None, _help(CpcConfig, "min_k")] = None,
-    max_k: Annotated[int | None, _help(CpcConfig, "max_k")] = None,
-    hallucinated_negatives: Annotated[int | None, _help(CpcConfig, "hallucinated_negatives")] = None,
+    epochs: Annotated[int | None, _help(CpcConfig, "epochs", 1)] = None,
+    batches_per_epoch: Annotated[int | None, _help(CpcConfig, "batches_per_epoch", 1)] = None,
+    min_k: Annotated[int | None, _help(CpcConfig, "min_k", 0)] = None,
+    max_k: Annotated[int | None, _help(CpcConfig, "max_k", 1)] = None,
+    hallucinated_negatives: Annotated[int | None, _help(CpcConfig, "hallucinated_negatives", 0)] = None,
     init_from_cvae: Annotated[bool | None, _help(CpcConfig, "init_from_cvae")] = None,
     plausibility_weight: Annotated[float | None, _help(CpcConfig, "plausibility_weight")] = None,
     plausibility_quantile: Annotated[float | None, _help(CpcConfig, "plausibility_quantile")] = None,
@@ -113,9 +118,9 @@ def train_cpc_command(
 
 def train_inverse_command(
     dataset: DatasetRef = None,
-    epochs: Annotated[int | None, _help(InverseConfig, "epochs")] = None,
-    batches_per_epoch: Annotated[int | None, _help(InverseConfig, "batches_per_epoch")] = None,
-    max_k: Annotated[int | None, _help(InverseConfig, "max_k")] = None,
+    epochs: Annotated[int | None, _help(InverseConfig, "epochs", 1)] = None,
+    batches_per_epoch: Annotated[int | None, _help(InverseConfig, "batches_per_epoch", 1)] = None,
+    max_k: Annotated[int | None, _help(InverseConfig, "max_k", 1)] = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,

@@ -10,13 +10,15 @@ from artifacts.h5io import write_images
 from artifacts.keys import array_digest
 from artifacts.store import ArtifactInfo, Store
 from stages.config import HallucinateConfig, as_params
+from stages.context_ood import score_context, training_contexts
 from stages.images import resize
 from stages.models import load_cvae
 from stages.nets import CVAE, to_tensor, to_uint8
 from stages.precision import autocast, prepare, resolved
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 
-VERSION = 2
+VERSION = 3
+"""3: the summary holds the context's out-of-distribution score (`context_ood`)."""
 
 
 def model_context(context_image: np.ndarray, image_size: int) -> np.ndarray:
@@ -62,6 +64,9 @@ def hallucinate(
     def compute(work: Work) -> Writer:
         images = to_uint8(draw_nodes(cvae, to_tensor(context[None], device), config, seed))
         work.summary = {"n_samples": config.n_samples, "image_size": int(context.shape[0])}
+        training = training_contexts(store, cvae_info)
+        if training is not None:
+            work.summary["context_ood"] = score_context(cvae, context, training, device).as_json()
 
         def write(f: h5py.File) -> None:
             write_images(f, "images", images)

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import errno
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import h5py
 
+from artifacts.errors import HtmError
 from artifacts.h5io import write_json_attr
 from artifacts.keys import artifact_id, cache_key, canonical_json
 from artifacts.store import ArtifactInfo, Store
@@ -80,23 +83,48 @@ def run_stage(
         if force:
             store.clear_work(key)
         work = Work(work_dir=store.work_dir(key))
-        write = compute(work)
-        attrs = {
-            "stage": spec.stage,
-            "params": canonical_json(spec.params),
-            "inputs": canonical_json(_inputs_attr(spec)),
-            "domain": spec.domain,
-            "seconds": time.perf_counter() - started,
-            "summary": canonical_json(work.summary),
-        }
-        with store.writer(spec.kind, key, attrs) as f:
-            write(f)
-            write_json_attr(f, "extra_keys", spec.extra_keys)
+        with disk_full_message(label, work.work_dir):
+            _compute_and_write(store, spec, compute, work, started)
         store.clear_work(key)
     info = store.find(spec.kind, key)
     assert info is not None
     progress.log(f"{spec.stage}: wrote {info.id} in {info.seconds:.1f} s")
     return StageOutcome(info, cached=False, resumed=work.resumed, seconds=time.perf_counter() - started)
+
+
+def _compute_and_write(
+    store: Store, spec: StageSpec, compute: Callable[[Work], Writer], work: Work, started: float
+) -> None:
+    write = compute(work)
+    attrs = {
+        "stage": spec.stage,
+        "params": canonical_json(spec.params),
+        "inputs": canonical_json(_inputs_attr(spec)),
+        "domain": spec.domain,
+        "seconds": time.perf_counter() - started,
+        "summary": canonical_json(work.summary),
+    }
+    with store.writer(spec.kind, spec.key, attrs) as f:
+        write(f)
+        write_json_attr(f, "extra_keys", spec.extra_keys)
+
+
+def is_disk_full(exc: OSError) -> bool:
+    return exc.errno == errno.ENOSPC or "No space left on device" in str(exc)
+
+
+@contextmanager
+def disk_full_message(label: str, work_dir: Path) -> Iterator[None]:
+    """A full disk while a stage computes or writes becomes one line saying where its partial work is."""
+    try:
+        yield
+    except OSError as exc:
+        if not is_disk_full(exc):
+            raise
+        raise HtmError(
+            f"the disk is full while computing {label}; its partial work is kept in {work_dir} and "
+            "running the same command again resumes from it once space is freed"
+        ) from exc
 
 
 def _inputs_attr(spec: StageSpec) -> dict[str, dict[str, str]]:

@@ -106,9 +106,18 @@ def _optional(data: dict[str, Any], name: str, cast: type, where: str) -> Any:
 
 def read_tasks(path: Path) -> list[Task]:
     """One JSON task, or many tasks one JSON object per line."""
-    if not path.exists():
-        raise HtmError(f"task file {path} does not exist; write one with `htm task --out DIR`")
-    text = path.read_text()
+    if not path.is_file():
+        what = "is a folder" if path.is_dir() else "does not exist"
+        raise HtmError(
+            f"task file {path} {what}; pass a task file such as one written by `htm task --out DIR`"
+        )
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise HtmError(
+            f"task file {path} is not UTF-8 text (byte {exc.start} is {exc.object[exc.start]:#04x}); "
+            "a task file is JSON, see `htm execute --help`"
+        ) from exc
     try:
         return [task_from_json(json.loads(text), str(path))]
     except json.JSONDecodeError:

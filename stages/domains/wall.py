@@ -158,7 +158,7 @@ class WallDomain:
         state = np.asarray(state, np.float64)
         if state.shape != (2,) or not np.all(np.isfinite(state)):
             return f"block position must be 2 finite numbers, got {state.tolist()}"
-        if np.any(np.abs(state) > STATE_LIMIT):
+        if np.any(np.abs(state) > np.float32(STATE_LIMIT)):
             return f"block position {state.tolist()} is outside [-{STATE_LIMIT:g}, {STATE_LIMIT:g}]^2"
         if overlaps(context, state):
             return f"block at {state.tolist()} overlaps the wall at {np.asarray(context).tolist()}"
@@ -250,7 +250,7 @@ class WallDomain:
 
     def context_from_json(self, data: dict[str, Any]) -> np.ndarray:
         context = _pair(data, "wall_xy")
-        if np.any(np.abs(context) + WALL_HALF > TABLE_HALF):
+        if np.any(np.abs(context) > (TABLE_HALF - WALL_HALF).astype(np.float32)):
             raise ValueError(f"'wall_xy' {context.tolist()} puts the wall off the table")
         return context
 

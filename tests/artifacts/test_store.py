@@ -9,7 +9,7 @@ import pytest
 
 from artifacts.errors import HtmError
 from artifacts.keys import cache_key
-from artifacts.store import Store, read_info
+from artifacts.store import HTM_FORMAT, Store, read_info
 
 ATTRS = {"stage": "collect", "params": "{}", "inputs": "{}", "domain": "wall", "summary": "{}"}
 
@@ -26,7 +26,7 @@ def test_writer_renames_only_a_complete_file(store: Store) -> None:
     assert path.exists()
     assert not list(path.parent.glob("*.partial"))
     info = read_info(path)
-    assert info.kind == "dataset" and info.id == path.stem and info.htm_format == "1.0"
+    assert info.kind == "dataset" and info.id == path.stem and info.htm_format == HTM_FORMAT == "1.1"
     assert info.created.endswith("+00:00")
 
 
