@@ -48,10 +48,12 @@ def artifact_paths(store: Store) -> list[Path]:
 def verify_artifact(store: Store, path: Path) -> Report:
     report = Report(path)
     try:
-        info = read_info(path)
         _check_root(path, report)
-    except (HtmError, KeyError, ValueError, TypeError) as exc:
-        report.damage.append(str(exc))
+        if report.damaged:
+            return report
+        info = read_info(path)
+    except (HtmError, OSError, KeyError, ValueError, TypeError) as exc:
+        report.damage.append(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
         return report
     try:
         with h5py.File(path, "r") as f:

@@ -46,6 +46,10 @@ WorkersOpt = Annotated[
         "--workers", help="Collection processes, each with its own renderer [default: one per core]."
     ),
 ]
+AllowStretchOpt = Annotated[
+    bool,
+    typer.Option("--allow-stretch", help="Resize non-square images to a square instead of refusing them."),
+]
 
 
 def ref_option(kind: str) -> object:

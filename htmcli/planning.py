@@ -12,7 +12,9 @@ import numpy as np
 import typer
 
 from artifacts.errors import HtmError
+from artifacts.store import ArtifactInfo
 from htmcli.options import (
+    AllowStretchOpt,
     ConnectivityRef,
     CvaeRef,
     DeviceOpt,
@@ -28,6 +30,7 @@ from htmcli.options import (
     at_least,
 )
 from htmcli.session import Session, device
+from stages import progress
 from stages.config import (
     ExecuteConfig,
     GraphConfig,
@@ -108,11 +111,24 @@ def planning_settings(preset: str, seed: int, **overrides: Any) -> PlanningSetti
     )
 
 
-def domain_image(path: Path, role: str, domain: str) -> np.ndarray:
+def domain_image(path: Path, role: str, domain: str, allow_stretch: bool = False) -> np.ndarray:
     env = make_domain(domain)
     size = env.image_size
     env.close()
-    return load_image(path, size, role)
+    return load_image(path, size, role, allow_stretch)
+
+
+def context_ood(nodes: ArtifactInfo, context: Path) -> dict[str, float] | None:
+    """The nodes' out-of-distribution score of their context, warned about when it is unusual."""
+    score = nodes.summary.get("context_ood")
+    if score is None:
+        progress.warn("the training dataset is not in the store; the context's OOD score is unknown")
+    elif score["score"] > score["warn_above"]:
+        progress.warn(
+            f"context image {context} is unlike every training context (OOD score {score['score']:.2f}, "
+            f"warned above {score['warn_above']:g}); the plan may be meaningless"
+        )
+    return score
 
 
 def hallucinate_command(
@@ -127,12 +143,13 @@ def hallucinate_command(
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
     precision: PrecisionOpt = "auto",
+    allow_stretch: AllowStretchOpt = False,
 ) -> None:
     """Sample N images of possible states in a new context from the CVAE. Reads a `cvae` and the context
     image; writes a `nodes` artifact and a PNG contact sheet of the samples beside it."""
     session = Session.open(store, json_out, quiet)
     cvae_info = session.resolve(cvae, "cvae")
-    image = domain_image(context, "context", cvae_info.domain)
+    image = domain_image(context, "context", cvae_info.domain, allow_stretch)
     config = preset_config(HallucinateConfig, preset, n_samples=samples, precision=precision)
     from stages.hallucinate import hallucinate
 
@@ -140,6 +157,7 @@ def hallucinate_command(
     sheet = outcome.info.path.with_suffix(".png")
     with h5py.File(outcome.info.path, "r") as f:
         save_png(sheet, contact_sheet(f["images"][()]))
+    context_ood(outcome.info, context)
     session.emit(outcome, sheet=str(sheet))
 
 
@@ -209,6 +227,7 @@ def plan_command(
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
     precision: PrecisionOpt = "auto",
+    allow_stretch: AllowStretchOpt = False,
 ) -> None:
     """Plan from a start image to a goal image in the context shown by a context image: hallucinate, build
     the graph (both cached per context), add start and goal, search. Reads a `cvae` and a `connectivity`
@@ -217,7 +236,7 @@ def plan_command(
     cvae_info = session.resolve(cvae, "cvae")
     model = session.resolve(connectivity, "connectivity", cvae_info.domain)
     images = {
-        role: domain_image(p, role, cvae_info.domain)
+        role: domain_image(p, role, cvae_info.domain, allow_stretch)
         for role, p in (("context", context), ("start", start), ("goal", goal))
     }
     dev = device(device_name)
@@ -259,7 +278,12 @@ def plan_command(
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(png, out)
-    extra = {"strip": str(png), "nodes": nodes.info.id, "graph": graph.info.id}
+    extra = {
+        "strip": str(png),
+        "nodes": nodes.info.id,
+        "graph": graph.info.id,
+        "context_ood": context_ood(nodes.info, context),
+    }
     if gif:
         extra["gif"] = str(write_plan_gif(outcome.info))
     session.emit(outcome, **extra)

@@ -11,31 +11,48 @@ from artifacts.errors import HtmError
 from stages import progress
 
 
-def load_image(path: Path, size: int, role: str) -> np.ndarray:
-    """An RGB uint8 (size, size, 3) image from a file, converted and resized with a warning if needed."""
-    if not path.exists():
+def load_image(path: Path, size: int, role: str, allow_stretch: bool = False) -> np.ndarray:
+    """An RGB uint8 (size, size, 3) image from a file, converted and resized with a warning if needed.
+
+    A non-square image is refused unless `allow_stretch`: squeezing it into a square distorts the scene.
+    """
+    if not path.is_file():
         raise HtmError(f"{role} image {path} does not exist; check the path")
     raw = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if raw is None:
+    if raw is None or raw.size == 0:
         raise HtmError(f"{role} image {path} is not a readable image; pass a PNG or JPEG file")
+    height, width = raw.shape[:2]
+    if height != width and not allow_stretch:
+        raise HtmError(
+            f"{role} image {path} is {width}x{height}, not square; crop it to a square "
+            "or pass --allow-stretch to resize it anyway"
+        )
     rgb = _to_rgb(raw, path, role)
     if rgb.shape[:2] != (size, size):
-        progress.warn(f"{role} image {path} is {rgb.shape[1]}x{rgb.shape[0]}; resized to {size}x{size}")
+        progress.warn(f"{role} image {path}: resized from {width}x{height} to {size}x{size}")
         rgb = resize(rgb, size)
     return rgb
 
 
 def _to_rgb(raw: np.ndarray, path: Path, role: str) -> np.ndarray:
     if raw.dtype != np.uint8:
-        progress.warn(f"{role} image {path} has {raw.dtype} pixels; scaled to 8 bits")
-        raw = cv2.convertScaleAbs(raw, alpha=255.0 / max(float(raw.max()), 1.0))
-    if raw.ndim == 2:
-        progress.warn(f"{role} image {path} is grayscale; converted to RGB")
+        progress.warn(f"{role} image {path}: {raw.dtype} pixels scaled to 8 bits")
+        raw = cv2.convertScaleAbs(raw, alpha=255.0 / _full_scale(raw))
+    if raw.ndim == 2 or raw.shape[2] == 1:
+        progress.warn(f"{role} image {path}: grey expanded to RGB")
         return cv2.cvtColor(raw, cv2.COLOR_GRAY2RGB)
     if raw.shape[2] == 4:
-        progress.warn(f"{role} image {path} has an alpha channel; dropped it")
+        progress.warn(f"{role} image {path}: alpha channel dropped")
         return cv2.cvtColor(raw, cv2.COLOR_BGRA2RGB)
     return cv2.cvtColor(raw, cv2.COLOR_BGR2RGB)
+
+
+def _full_scale(raw: np.ndarray) -> float:
+    """The pixel value that means full intensity: the type's maximum, or 1 (else the maximum) for floats."""
+    if raw.dtype.kind in "ui":
+        return float(np.iinfo(raw.dtype).max)
+    peak = float(np.nanmax(raw)) if raw.size else 1.0
+    return 1.0 if peak <= 1.0 else peak
 
 
 def save_png(path: Path, image: np.ndarray) -> None:

@@ -21,12 +21,12 @@ def configure(quiet: bool) -> None:
 def log(message: str) -> None:
     """A line for the user on stderr (suppressed by --quiet)."""
     if not _state["quiet"]:
-        _console.print(message, markup=False)
+        _console.print(message, markup=False, soft_wrap=True)
 
 
 def warn(message: str) -> None:
     """A warning on stderr, shown even with --quiet."""
-    _console.print(f"warning: {message}", markup=False)
+    _console.print(f"warning: {message}", markup=False, soft_wrap=True)
 
 
 @contextmanager

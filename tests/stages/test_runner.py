@@ -79,3 +79,38 @@ def test_artifact_carries_the_contract_attributes(store: Store) -> None:
             assert name in f.attrs
     assert outcome.info.params == {"a": 1}
     assert not (store.root / ".work" / outcome.info.key).exists()
+
+
+def test_a_full_disk_names_the_kept_partial_work_and_the_rerun_resumes(store: Store) -> None:
+    import errno
+
+    from artifacts.errors import HtmError
+
+    def compute(work: Work):  # noqa: ANN202
+        (work.work_dir / "part-0.npz").write_bytes(b"done")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    with pytest.raises(HtmError) as caught:
+        run_stage(store, spec(a=3), compute)
+    work_dir = store.root / ".work" / spec(a=3).key
+    message = str(caught.value)
+    assert "the disk is full" in message and str(work_dir) in message and "resumes" in message
+    assert (work_dir / "part-0.npz").read_bytes() == b"done"
+    assert not list((store.root).glob("*/*.h5*"))
+
+
+def test_other_os_errors_are_not_called_a_full_disk(store: Store) -> None:
+    def compute(work: Work):  # noqa: ANN202
+        raise PermissionError(13, "Permission denied")
+
+    with pytest.raises(PermissionError):
+        run_stage(store, spec(a=4), compute)
+
+
+def test_a_full_disk_outside_a_stage_is_one_clear_line() -> None:
+    import errno
+
+    from htmcli.app import unexpected_error_line
+
+    line = unexpected_error_line(OSError(errno.ENOSPC, "No space left on device", "/x/plan.png"))
+    assert line == "the disk is full writing /x/plan.png; free space and run the command again"

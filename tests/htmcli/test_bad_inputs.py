@@ -1,0 +1,121 @@
+"""Bad input over the commands: exit 1, one line on stderr, no traceback, and the store unchanged."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import h5py
+import numpy as np
+import pytest
+
+from tests.htmcli.test_cli import htm
+
+TASK = {"domain": "wall", "context": {"wall_xy": [0.0, 0.0]}, "start": {"block_xy": [-0.5, 0.0]}}
+
+
+@pytest.fixture(scope="module")
+def inputs(tiny_pipeline, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    root = tmp_path_factory.mktemp("bad-inputs")
+    store = tiny_pipeline.copy_store(root / "store").root
+    files = {"store": store, "folder": root / "folder", "file": root / "plain.txt"}
+    files["folder"].mkdir()
+    files["file"].write_text("not a store\n")
+    files["square"] = root / "square.png"
+    cv2.imwrite(str(files["square"]), np.full((64, 64, 3), 200, np.uint8))
+    files["wide"] = root / "wide.png"
+    cv2.imwrite(str(files["wide"]), np.random.default_rng(0).integers(0, 255, (200, 300, 4), np.uint8))
+    files["garbage_png"] = root / "garbage.png"
+    files["garbage_png"].write_bytes(b"\x89PNG but not really")
+    files["binary_task"] = root / "task.bin"
+    files["binary_task"].write_bytes(bytes(range(256)) * 4)
+    files["bad_json"] = root / "bad.json"
+    files["bad_json"].write_text('{"domain": "wall",\n  oops\n')
+    for name, block in (("task", [0.5, 0.0]), ("off_table", [0.7, 0.0])):
+        files[name] = root / f"{name}.json"
+        files[name].write_text(json.dumps({**TASK, "goal": {"block_xy": block}}))
+    files["foreign"] = root / "foreign.h5"
+    with h5py.File(files["foreign"], "w") as f:
+        f["x"] = np.arange(3)
+    files["truncated"] = root / "dataset-0123456789ab.h5"
+    files["truncated"].write_bytes(tiny_pipeline.dataset.path.read_bytes()[:4096])
+    return files
+
+
+def images(i: dict[str, Path], context: str = "square") -> list[str]:
+    return ["--context", str(i[context]), "--start", str(i["square"]), "--goal", str(i["square"])]
+
+
+CASES: dict[str, tuple[object, str]] = {
+    "zero samples": (lambda i: ["plan", *images(i), "--samples", "0"], "--samples must be at least 1, got 0"),
+    "negative samples": (lambda i: ["plan", *images(i), "--samples", "-5"], "--samples must be at least 1"),
+    "unreadable image": (
+        lambda i: ["hallucinate", "--context", str(i["garbage_png"])],
+        "not a readable image",
+    ),
+    "non-square image": (lambda i: ["plan", *images(i, "wide")], "is 300x200, not square"),
+    "binary task file": (lambda i: ["execute", "--task", str(i["binary_task"])], "is not UTF-8 text"),
+    "task file is a folder": (lambda i: ["execute", "--task", str(i["folder"])], "is a folder"),
+    "malformed task file": (lambda i: ["execute", "--task", str(i["bad_json"])], "not valid JSON"),
+    "block off the table": (lambda i: ["execute", "--task", str(i["off_table"])], "outside [-0.68, 0.68]"),
+    "negative max steps": (
+        lambda i: ["execute", "--task", str(i["task"]), "--max-steps", "-1"],
+        "--max-steps must be at least 0",
+    ),
+    "zero contexts": (lambda i: ["collect", "--contexts", "0"], "--contexts must be at least 1"),
+    "zero epochs": (lambda i: ["train-cvae", "--epochs", "0"], "--epochs must be at least 1"),
+    "zero sigma": (lambda i: ["train-cvae", "--sigma", "0"], "--sigma must be more than 0"),
+    "zero max k": (lambda i: ["train-cpc", "--max-k", "0"], "--max-k must be at least 1"),
+    "zero tasks": (lambda i: ["evaluate", "--tasks", "0"], "--tasks must be at least 1"),
+    "zero keep-last": (lambda i: ["gc", "--keep-last", "0"], "--keep-last must be at least 1"),
+    "used artifact removed": (lambda i: ["rm", i["dataset_id"]], "remove those first, or pass --force"),
+    "unknown artifact removed": (lambda i: ["rm", "dataset-000000000000"], "no artifact with id"),
+    "foreign h5": (lambda i: ["show", str(i["foreign"])], "not an htm artifact"),
+    "truncated h5": (
+        lambda i: ["train-cvae", "--dataset", str(i["truncated"])],
+        "not a readable htm artifact",
+    ),
+}
+STORE_IS_A_FILE = ["collect", "ls", "verify", "gc", "plan"]
+QUIET = {"ls", "show"}
+"""Commands without --quiet."""
+
+
+def snapshot(root: Path) -> dict[str, tuple[int, int]]:
+    return {str(p.relative_to(root)): (p.stat().st_size, p.stat().st_mtime_ns) for p in root.rglob("*")}
+
+
+def assert_one_line_failure(args: list[str], store: Path, fragment: str) -> None:
+    quiet = [] if args[0] in QUIET else ["--quiet"]
+    result = htm(*args, *quiet, store=store)
+    assert result.returncode == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("htm: error: "), result.stderr
+    assert fragment in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_input_is_one_line_and_leaves_the_store_alone(
+    case: str, inputs: dict[str, Path], tiny_pipeline
+) -> None:
+    build, fragment = CASES[case]
+    store = inputs["store"]
+    before = snapshot(store)
+    args = build({**inputs, "dataset_id": tiny_pipeline.dataset.id})  # type: ignore[operator]
+    assert_one_line_failure(args, store, fragment)
+    assert snapshot(store) == before
+
+
+@pytest.mark.parametrize("command", STORE_IS_A_FILE)
+def test_a_store_that_is_a_file_is_one_line(command: str, inputs: dict[str, Path]) -> None:
+    args = [command, *images(inputs)] if command == "plan" else [command]
+    assert_one_line_failure(args, inputs["file"], "is a file, not a folder")
+    assert inputs["file"].read_text() == "not a store\n"
+
+
+def test_a_missing_store_is_one_line_for_the_store_commands(tmp_path: Path) -> None:
+    for command in ("verify", "gc"):
+        assert_one_line_failure([command], tmp_path / "nowhere", "there is no store")
+    assert not (tmp_path / "nowhere").exists()
