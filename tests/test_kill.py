@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from artifacts.store import Store
+from artifacts.verify import artifact_paths, verify_artifact
 from tests.htmcli.test_cli import htm
 
 KILLS_PER_STAGE = 2
@@ -20,20 +22,28 @@ TRAINING = ["--preset", "tiny", "--seed", "1", "--epochs", "3", "--batches-per-e
 
 
 def stages(pipeline) -> dict[str, tuple[list[str], float]]:  # noqa: ANN001
-    """Each long stage's arguments, and the seconds within which to kill it (start-up included)."""
+    """Each long stage's arguments, and about how long it computes (on an idle 2-core machine)."""
     data = ["--dataset", pipeline.dataset.id]
     return {
-        "collect": (["collect", "--preset", "tiny", "--seed", "1", "--contexts", "4"], 5.0),
-        "train-cvae": (["train-cvae", *data, *TRAINING], 6.0),
-        "train-cpc": (["train-cpc", *data, "--cvae", pipeline.cvae.id, *TRAINING], 9.0),
-        "train-inverse": (["train-inverse", *data, *TRAINING], 6.0),
+        "collect": (["collect", "--preset", "tiny", "--seed", "1", "--contexts", "4"], 1.0),
+        "train-cvae": (["train-cvae", *data, *TRAINING], 1.5),
+        "train-cpc": (["train-cpc", *data, "--cvae", pipeline.cvae.id, *TRAINING], 3.0),
+        "train-inverse": (["train-inverse", *data, *TRAINING], 1.5),
     }
 
 
 def killed_after(args: list[str], store: Path, seconds: float) -> None:
+    """Start the stage, wait until it computes (its partial-work folder exists), then SIGKILL it later."""
     env = {**os.environ, "HTM_DEBUG": ""}
     cmd = [sys.executable, "-m", "htmcli", *args, "--store", str(store), "--quiet"]
+    work = store / ".work"
+    known = set(work.iterdir()) if work.exists() else set()
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        if work.exists() and any(p.is_dir() for p in set(work.iterdir()) - known):
+            break
+        time.sleep(0.05)
     time.sleep(seconds)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
@@ -44,10 +54,11 @@ def test_a_killed_stage_leaves_a_verifiable_store_and_resumes(stage: str, tiny_p
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     args, within = stages(tiny_pipeline)[stage]
     rng = np.random.default_rng(sorted(stages(tiny_pipeline)).index(stage))
-    for moment in np.sort(rng.uniform(1.0, within, KILLS_PER_STAGE)):
+    for moment in np.sort(rng.uniform(0.0, within, KILLS_PER_STAGE)):
         killed_after(args, store, float(moment))
-        check = htm("verify", store=store)
-        assert check.returncode == 0, f"after a kill at {moment:.2f} s: {check.stdout}{check.stderr}"
+        reports = [verify_artifact(Store(store), path) for path in artifact_paths(Store(store))]
+        damage = [r.damage for r in reports if r.damaged]
+        assert not damage, f"after a kill at {moment:.2f} s: {damage}"
     rerun = htm(*args, "--json", store=store)
     assert rerun.returncode == 0, rerun.stderr
     assert Path(json.loads(rerun.stdout)["artifact"]).exists()
