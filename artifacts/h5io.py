@@ -19,16 +19,23 @@ if TYPE_CHECKING:
 
 COMPRESS_FROM_BYTES = 1 << 16
 """Arrays at least this large (besides images, always compressed) are stored compressed."""
+CHUNK_BYTES = 1 << 20
 
 
 def storage_options(data: np.ndarray, chunks: tuple[int, ...] | None = None, compress: bool = False) -> dict:
     """create_dataset keywords: chunked with checksums (and compressed when asked), where HDF5 allows it."""
     if data.ndim == 0 or data.size == 0:
         return {}
-    options: dict[str, Any] = {"chunks": chunks or True, "fletcher32": True}
+    options: dict[str, Any] = {"chunks": chunks or _row_chunks(data), "fletcher32": True}
     if compress:
         options |= {"compression": "lzf", "shuffle": data.dtype.kind == "f"}
     return options
+
+
+def _row_chunks(data: np.ndarray) -> tuple[int, ...]:
+    """Chunks of whole rows (along the first axis), about CHUNK_BYTES each: few chunks, fast full reads."""
+    row_bytes = max(data[:1].nbytes, 1)
+    return (max(1, min(len(data), CHUNK_BYTES // row_bytes)), *data.shape[1:])
 
 
 def write_images(group: h5py.Group, name: str, images: np.ndarray) -> None:
@@ -41,14 +48,19 @@ def write_images(group: h5py.Group, name: str, images: np.ndarray) -> None:
     group.create_dataset(name, data=images, **storage_options(images, chunks, compress=True))
 
 
-def write_array(group: h5py.Group, name: str, array: np.ndarray) -> None:
-    """Floating-point arrays are stored as float32; magnitudes beyond its range become +-inf."""
+def write_array(group: h5py.Group, name: str, array: np.ndarray, compress: bool | None = None) -> None:
+    """Floating-point arrays are stored as float32; magnitudes beyond its range become +-inf.
+
+    `compress` None compresses arrays of COMPRESS_FROM_BYTES or more; False keeps an array that is read on a
+    latency-critical path uncompressed.
+    """
     data = np.asarray(array)
     if data.dtype.kind == "f":
         with np.errstate(over="ignore"):
             data = data.astype(np.float32)
-    big = data.nbytes >= COMPRESS_FROM_BYTES
-    group.create_dataset(name, data=data, **storage_options(data, compress=big))
+    if compress is None:
+        compress = data.nbytes >= COMPRESS_FROM_BYTES
+    group.create_dataset(name, data=data, **storage_options(data, compress=compress))
 
 
 def write_json_attr(node: h5py.Group | h5py.Dataset, name: str, value: Any) -> None:

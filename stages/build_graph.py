@@ -85,7 +85,7 @@ def build_graph(
             write_array(f, "kept", kept.cpu().numpy())
             write_array(f, "plausibility", plausibility.cpu().numpy())
             write_array(f, "embeddings", z.cpu().numpy())
-            write_array(f, "log_scores", log_scores)
+            write_array(f, "log_scores", log_scores, compress=False)  # every plan reads it
             write_array(f, "weights", weights)
 
         return write
