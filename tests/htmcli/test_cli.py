@@ -23,7 +23,7 @@ STAGE_COMMANDS = [
     "plan",
     "execute",
 ]
-OTHER_COMMANDS = ["task", "evaluate", "run", "ls", "show"]
+OTHER_COMMANDS = ["task", "evaluate", "run", "ls", "show", "verify", "gc", "rm"]
 
 
 def htm(
