@@ -183,8 +183,9 @@ def test_odd_sized_and_grayscale_images_are_converted_with_a_warning(tiny_pipeli
         store=store,
     )
     assert result.returncode == 0, result.stderr
-    assert "resized to 64x64" in result.stderr and "grayscale" in result.stderr
-    assert json.loads(result.stdout)["kind"] == "plan"
+    assert "resized from 100x100 to 64x64" in result.stderr and "grey expanded to RGB" in result.stderr
+    plan = json.loads(result.stdout)
+    assert plan["kind"] == "plan" and set(plan["context_ood"]) == {"score", "nearest", "scale", "warn_above"}
 
 
 def test_ls_and_show_lineage(tiny_pipeline, tmp_path: Path) -> None:
