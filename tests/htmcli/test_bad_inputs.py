@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import cv2
@@ -86,36 +87,64 @@ def snapshot(root: Path) -> dict[str, tuple[int, int]]:
     return {str(p.relative_to(root)): (p.stat().st_size, p.stat().st_mtime_ns) for p in root.rglob("*")}
 
 
-def assert_one_line_failure(args: list[str], store: Path, fragment: str) -> None:
+def in_process(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    """Run `htm ARGS` through the console entry point in this process: (exit code, stderr)."""
+    from htmcli.app import main
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(sys, "argv", ["htm", *args])
+        patch.delenv("HTM_DEBUG", raising=False)
+        with pytest.raises(SystemExit) as exited:
+            main()
+    return int(exited.value.code or 0), capsys.readouterr().err
+
+
+def assert_one_line_failure(
+    args: list[str], store: Path, fragment: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     quiet = [] if args[0] in QUIET else ["--quiet"]
-    result = htm(*args, *quiet, store=store)
-    assert result.returncode == 1, result.stderr
-    assert "Traceback" not in result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("htm: error: "), result.stderr
+    code, stderr = in_process([*args, *quiet, "--store", str(store)], capsys)
+    assert code == 1, stderr
+    assert "Traceback" not in stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("htm: error: "), stderr
     assert fragment in lines[0], lines[0]
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_bad_input_is_one_line_and_leaves_the_store_alone(
-    case: str, inputs: dict[str, Path], tiny_pipeline
+    case: str, inputs: dict[str, Path], tiny_pipeline, capsys: pytest.CaptureFixture[str]
 ) -> None:
     build, fragment = CASES[case]
     store = inputs["store"]
     before = snapshot(store)
     args = build({**inputs, "dataset_id": tiny_pipeline.dataset.id})  # type: ignore[operator]
-    assert_one_line_failure(args, store, fragment)
+    assert_one_line_failure(args, store, fragment, capsys)
     assert snapshot(store) == before
 
 
 @pytest.mark.parametrize("command", STORE_IS_A_FILE)
-def test_a_store_that_is_a_file_is_one_line(command: str, inputs: dict[str, Path]) -> None:
+def test_a_store_that_is_a_file_is_one_line(
+    command: str, inputs: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
     args = [command, *images(inputs)] if command == "plan" else [command]
-    assert_one_line_failure(args, inputs["file"], "is a file, not a folder")
+    assert_one_line_failure(args, inputs["file"], "is a file, not a folder", capsys)
     assert inputs["file"].read_text() == "not a store\n"
 
 
-def test_a_missing_store_is_one_line_for_the_store_commands(tmp_path: Path) -> None:
+def test_the_table_holds_up_through_the_console_script(inputs: dict[str, Path]) -> None:
+    """One case end to end in a separate process, as a user meets it."""
+    result = htm("plan", *images(inputs, "wide"), "--quiet", store=inputs["store"])
+    assert result.returncode == 1 and "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines() == [
+        f"htm: error: context image {inputs['wide']} is 300x200, not square; crop it to a square "
+        "or pass --allow-stretch to resize it anyway"
+    ]
+
+
+def test_a_missing_store_is_one_line_for_the_store_commands(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     for command in ("verify", "gc"):
-        assert_one_line_failure([command], tmp_path / "nowhere", "there is no store")
+        assert_one_line_failure([command], tmp_path / "nowhere", "there is no store", capsys)
     assert not (tmp_path / "nowhere").exists()
