@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -88,10 +87,15 @@ def _check_root(path: Path, report: Report) -> None:
         report.damage.append(f"it is a {kind} artifact stored in the {path.parent.name} folder")
 
 
-def _datasets(f: h5py.File) -> Iterator[tuple[str, h5py.Dataset]]:
+def _datasets(f: h5py.File) -> list[tuple[str, h5py.Dataset]]:
     found: list[tuple[str, h5py.Dataset]] = []
-    f.visititems(lambda name, node: found.append((name, node)) if isinstance(node, h5py.Dataset) else None)
-    yield from found
+
+    def visit(name: str, node: h5py.HLObject) -> None:
+        if isinstance(node, h5py.Dataset):
+            found.append((name, node))
+
+    f.visititems(visit)
+    return found
 
 
 def _could_have_checksum(dataset: h5py.Dataset) -> bool:
