@@ -84,29 +84,23 @@ def run_stage(
             store.clear_work(key)
         work = Work(work_dir=store.work_dir(key))
         with disk_full_message(label, work.work_dir):
-            _compute_and_write(store, spec, compute, work, started)
+            write = compute(work)
+            attrs = {
+                "stage": spec.stage,
+                "params": canonical_json(spec.params),
+                "inputs": canonical_json(_inputs_attr(spec)),
+                "domain": spec.domain,
+                "seconds": time.perf_counter() - started,
+                "summary": canonical_json(work.summary),
+            }
+            with store.writer(spec.kind, key, attrs) as f:
+                write(f)
+                write_json_attr(f, "extra_keys", spec.extra_keys)
         store.clear_work(key)
     info = store.find(spec.kind, key)
     assert info is not None
     progress.log(f"{spec.stage}: wrote {info.id} in {info.seconds:.1f} s")
     return StageOutcome(info, cached=False, resumed=work.resumed, seconds=time.perf_counter() - started)
-
-
-def _compute_and_write(
-    store: Store, spec: StageSpec, compute: Callable[[Work], Writer], work: Work, started: float
-) -> None:
-    write = compute(work)
-    attrs = {
-        "stage": spec.stage,
-        "params": canonical_json(spec.params),
-        "inputs": canonical_json(_inputs_attr(spec)),
-        "domain": spec.domain,
-        "seconds": time.perf_counter() - started,
-        "summary": canonical_json(work.summary),
-    }
-    with store.writer(spec.kind, spec.key, attrs) as f:
-        write(f)
-        write_json_attr(f, "extra_keys", spec.extra_keys)
 
 
 def is_disk_full(exc: OSError) -> bool:
