@@ -32,6 +32,15 @@ def _help(cls: type, name: str, low: float | None = None, *, strictly: bool = Fa
     return typer.Option(flag, help=field_help(cls, name), callback=at_least(low, flag, strictly=strictly))
 
 
+def check_image_size(size: int, channels: tuple[int, ...]) -> None:
+    """Every stride-2 layer halves the image, so its side must be a multiple of 2 ** layers."""
+    step = 2 ** len(channels)
+    if size % step:
+        raise HtmError(
+            f"--image-size must be a multiple of {step} ({len(channels)} layers halve it), not {size}"
+        )
+
+
 def train_cvae_command(
     dataset: DatasetRef = None,
     epochs: Annotated[int | None, _help(CvaeConfig, "epochs", 1)] = None,
@@ -62,6 +71,7 @@ def train_cvae_command(
         sigma=sigma,
         precision=precision,
     )
+    check_image_size(config.image_size, config.channels)
     from stages.train_cvae import train_cvae
 
     session.emit(train_cvae(session.store, data, config, seed, device(device_name), force))
@@ -111,6 +121,8 @@ def train_cpc_command(
         plausibility_quantile=plausibility_quantile,
         precision=precision,
     )
+    if config.min_k > config.max_k:
+        raise HtmError(f"--min-k ({config.min_k}) must not exceed --max-k ({config.max_k})")
     from stages.train_cpc import train_cpc
 
     session.emit(train_cpc(session.store, data, cvae_info, config, seed, device(device_name), force))

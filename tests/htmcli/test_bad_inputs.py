@@ -68,6 +68,14 @@ CASES: dict[str, tuple[object, str]] = {
     "zero epochs": (lambda i: ["train-cvae", "--epochs", "0"], "--epochs must be at least 1"),
     "zero sigma": (lambda i: ["train-cvae", "--sigma", "0"], "--sigma must be more than 0"),
     "zero max k": (lambda i: ["train-cpc", "--max-k", "0"], "--max-k must be at least 1"),
+    "min k above max k": (
+        lambda i: ["train-cpc", "--min-k", "3", "--max-k", "2"],
+        "--min-k (3) must not exceed --max-k (2)",
+    ),
+    "image size not halving": (
+        lambda i: ["train-cvae", "--preset", "tiny", "--image-size", "12"],
+        "--image-size must be a multiple of 8",
+    ),
     "zero tasks": (lambda i: ["evaluate", "--tasks", "0"], "--tasks must be at least 1"),
     "zero keep-last": (lambda i: ["gc", "--keep-last", "0"], "--keep-last must be at least 1"),
     "used artifact removed": (lambda i: ["rm", i["dataset_id"]], "remove those first, or pass --force"),
