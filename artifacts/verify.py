@@ -117,8 +117,22 @@ def _read_fully(dataset: h5py.Dataset) -> str | None:
 
 
 def _missing_inputs(store: Store, info: ArtifactInfo) -> list[str]:
-    missing = []
-    for role, ref in sorted(info.inputs.items()):
-        if "kind" in ref and "key" in ref and not store.path_for(ref["kind"], ref["key"]).exists():
-            missing.append(f"{role} {artifact_id(ref['kind'], ref['key'])}")
+    """The inputs anywhere down the artifact's lineage that are no longer in the store."""
+    missing: list[str] = []
+    seen: set[str] = set()
+    pending = [info]
+    while pending:
+        node = pending.pop()
+        for role, ref in sorted(node.inputs.items()):
+            if "kind" not in ref or "key" not in ref or ref["key"] in seen:
+                continue
+            seen.add(ref["key"])
+            path = store.path_for(ref["kind"], ref["key"])
+            if not path.exists():
+                missing.append(f"{role} {artifact_id(ref['kind'], ref['key'])}")
+                continue
+            try:
+                pending.append(read_info(path))
+            except HtmError:
+                continue
     return missing

@@ -72,7 +72,7 @@ def _artifact_path(store: Store, ref: str) -> Path:
 def _report_lines(report: Report) -> list[str]:
     lines = [f"damaged   {report.id}: {problem}" for problem in report.damage]
     if report.orphaned:
-        lines.append(f"orphaned  {report.id}: its inputs {', '.join(report.missing_inputs)} are gone")
+        lines.append(f"orphaned  {report.id}: {', '.join(report.missing_inputs)} of its lineage are gone")
     return lines
 
 

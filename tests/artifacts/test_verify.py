@@ -60,6 +60,15 @@ def test_an_artifact_whose_input_is_gone_is_orphaned_not_damaged(store: Store) -
     assert report.missing_inputs == [f"dataset {dataset.stem}"]
 
 
+def test_a_gap_further_down_the_lineage_orphans_the_descendants(store: Store) -> None:
+    dataset = write(store, "dataset", 0)
+    cvae = write(store, "cvae", 1, input_of(dataset))
+    info = read_info(cvae)
+    plan = write(store, "plan", 2, {"cvae": {"kind": "cvae", "key": info.key, "path": str(info.path)}})
+    dataset.unlink()
+    assert verify_artifact(store, plan).missing_inputs == [f"dataset {dataset.stem}"]
+
+
 def test_missing_root_attributes_and_mismatched_ids_are_damage(store: Store) -> None:
     path = write(store, "dataset", 0)
     with h5py.File(path, "a") as f:

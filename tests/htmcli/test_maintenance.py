@@ -74,5 +74,5 @@ def test_rm_refuses_an_artifact_in_use_unless_forced_and_verify_lists_the_orphan
     result = htm("verify", store=store)
     assert result.returncode == 0
     assert result.stdout.splitlines() == [
-        f"orphaned  {tiny_pipeline.connectivity.id}: its inputs cvae {cvae} are gone"
+        f"orphaned  {tiny_pipeline.connectivity.id}: cvae {cvae} of its lineage are gone"
     ]
