@@ -29,6 +29,7 @@ def stages(pipeline) -> dict[str, tuple[list[str], float]]:  # noqa: ANN001
         "train-cvae": (["train-cvae", *data, *TRAINING], 1.5),
         "train-cpc": (["train-cpc", *data, "--cvae", pipeline.cvae.id, *TRAINING], 3.0),
         "train-inverse": (["train-inverse", *data, *TRAINING], 1.5),
+        "evaluate": (["evaluate", "--preset", "tiny", "--seed", "1", "--tasks", "1"], 2.0),
     }
 
 
@@ -49,7 +50,7 @@ def killed_after(args: list[str], store: Path, seconds: float) -> None:
     proc.wait(timeout=30)
 
 
-@pytest.mark.parametrize("stage", ["collect", "train-cvae", "train-cpc", "train-inverse"])
+@pytest.mark.parametrize("stage", ["collect", "train-cvae", "train-cpc", "train-inverse", "evaluate"])
 def test_a_killed_stage_leaves_a_verifiable_store_and_resumes(stage: str, tiny_pipeline, tmp_path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     args, within = stages(tiny_pipeline)[stage]
