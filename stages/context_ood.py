@@ -3,8 +3,9 @@
 The CVAE's context encoder embeds the context image; the distance to the nearest training context's
 embedding is divided by a scale calibrated on the training contexts themselves, each held out in turn (the
 95th percentile of every training context's distance to its nearest other one). A context drawn like the
-training contexts scores about 1 or less; a score above `WARN_ABOVE` means the context looks like nothing the
-networks were trained on, and its plan deserves no trust.
+training contexts scores below 1; a score above `WARN_ABOVE` means the context looks like nothing the
+networks were trained on, and its plan deserves no trust. It needs no training of its own: the CVAE and its
+dataset are already in the store.
 """
 
 from __future__ import annotations
@@ -19,8 +20,9 @@ from artifacts.store import ArtifactInfo, Store
 from stages.images import resize
 from stages.nets import CVAE, to_tensor
 
-WARN_ABOVE = 2.0
-"""Scores above this are warned about: twice the calibrated nearest distance between training contexts."""
+WARN_ABOVE = 1.0
+"""Scores above this are warned about: farther from every training context than 95% of the training
+contexts lie from their nearest other one. Held-out test contexts of the quick preset score at most 0.70."""
 CALIBRATION_QUANTILE = 0.95
 
 

@@ -224,3 +224,28 @@ def test_bad_plausibility_settings(tmp_path: Path, option: str, value: str) -> N
     result = htm("train-cpc", option, value, store=tmp_path / "s")
     assert_one_line_error(result, option)
     assert not (tmp_path / "s").exists()
+
+
+def test_a_context_unlike_the_training_contexts_is_warned_about(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    task_dir = tmp_path / "t"
+    assert htm("task", "--index", "1", "--out", str(task_dir)).returncode == 0
+    with h5py.File(tiny_pipeline.dataset.path, "r") as f:
+        cv2.imwrite(str(tmp_path / "seen.png"), cv2.cvtColor(f["contexts/images"][0], cv2.COLOR_RGB2BGR))
+    cv2.imwrite(str(tmp_path / "noise.png"), np.random.default_rng(0).integers(0, 256, (64, 64, 4), np.uint8))
+    images = [
+        "--start",
+        str(task_dir / "start.png"),
+        "--goal",
+        str(task_dir / "goal.png"),
+        "--preset",
+        "tiny",
+    ]
+    odd = htm("plan", "--context", str(tmp_path / "noise.png"), *images, "--json", store=store)
+    assert odd.returncode == 0, odd.stderr
+    score = json.loads(odd.stdout)["context_ood"]
+    assert score["score"] > score["warn_above"]
+    assert "alpha channel dropped" in odd.stderr and "is unlike every training context" in odd.stderr
+    seen = htm("plan", "--context", str(tmp_path / "seen.png"), *images, "--json", store=store)
+    assert seen.returncode == 0 and "unlike every training context" not in seen.stderr
+    assert json.loads(seen.stdout)["context_ood"]["score"] == 0.0
