@@ -56,7 +56,8 @@ def _context_file(work_dir: Path, index: int) -> Path:
 
 
 def _save_context(path: Path, data: ContextData) -> None:
-    tmp = path.with_suffix(".tmp.npz")
+    # The writer's pid in the name: a worker orphaned by a killed collect may still be saving this context.
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
     np.savez(tmp, **vars(data))
     os.replace(tmp, path)
 
