@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
+import sys
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -126,7 +128,7 @@ def _collect_contexts(
         workers,
         mp_context=multiprocessing.get_context("spawn"),
         initializer=_start_worker,
-        initargs=(domain_name,),
+        initargs=(domain_name, os.getpid()),
     ) as pool:
         futures = [pool.submit(_worker_collect, i, config, seed, work_dir) for i in indices]
         for future in as_completed(futures):
@@ -136,9 +138,23 @@ def _collect_contexts(
 _worker_domain: Domain | None = None
 
 
-def _start_worker(domain_name: str) -> None:
+def _start_worker(domain_name: str, parent: int) -> None:
     global _worker_domain
+    _die_with(parent)
     _worker_domain = make_domain(domain_name)
+
+
+def _die_with(parent: int) -> None:
+    """On Linux, have the kernel kill this worker when the collecting process dies, even by SIGKILL
+    (otherwise the worker would wait forever for work from a parent that is gone)."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    pr_set_pdeathsig = 1
+    ctypes.CDLL(None).prctl(pr_set_pdeathsig, signal.SIGKILL)
+    if os.getppid() != parent:
+        os._exit(1)
 
 
 def _worker_collect(index: int, config: CollectConfig, seed: int, work_dir: Path) -> int:
