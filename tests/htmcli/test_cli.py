@@ -23,7 +23,7 @@ STAGE_COMMANDS = [
     "plan",
     "execute",
 ]
-OTHER_COMMANDS = ["task", "evaluate", "run", "ls", "show"]
+OTHER_COMMANDS = ["task", "evaluate", "run", "ls", "show", "verify", "gc", "rm"]
 
 
 def htm(
@@ -183,8 +183,9 @@ def test_odd_sized_and_grayscale_images_are_converted_with_a_warning(tiny_pipeli
         store=store,
     )
     assert result.returncode == 0, result.stderr
-    assert "resized to 64x64" in result.stderr and "grayscale" in result.stderr
-    assert json.loads(result.stdout)["kind"] == "plan"
+    assert "resized from 100x100 to 64x64" in result.stderr and "grey expanded to RGB" in result.stderr
+    plan = json.loads(result.stdout)
+    assert plan["kind"] == "plan" and set(plan["context_ood"]) == {"score", "nearest", "scale", "warn_above"}
 
 
 def test_ls_and_show_lineage(tiny_pipeline, tmp_path: Path) -> None:
@@ -248,3 +249,28 @@ def test_bad_obstacle_task_files_get_one_line_errors(tmp_path: Path) -> None:
         path = tmp_path / name
         path.write_text(text)
         assert_one_line_error(htm("execute", "--task", str(path), store=tmp_path / "s"), fragment)
+
+
+def test_a_context_unlike_the_training_contexts_is_warned_about(tiny_pipeline, tmp_path: Path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    task_dir = tmp_path / "t"
+    assert htm("task", "--index", "1", "--out", str(task_dir)).returncode == 0
+    with h5py.File(tiny_pipeline.dataset.path, "r") as f:
+        cv2.imwrite(str(tmp_path / "seen.png"), cv2.cvtColor(f["contexts/images"][0], cv2.COLOR_RGB2BGR))
+    cv2.imwrite(str(tmp_path / "noise.png"), np.random.default_rng(0).integers(0, 256, (64, 64, 4), np.uint8))
+    images = [
+        "--start",
+        str(task_dir / "start.png"),
+        "--goal",
+        str(task_dir / "goal.png"),
+        "--preset",
+        "tiny",
+    ]
+    odd = htm("plan", "--context", str(tmp_path / "noise.png"), *images, "--json", store=store)
+    assert odd.returncode == 0, odd.stderr
+    score = json.loads(odd.stdout)["context_ood"]
+    assert score["score"] > score["warn_above"]
+    assert "alpha channel dropped" in odd.stderr and "is unlike every training context" in odd.stderr
+    seen = htm("plan", "--context", str(tmp_path / "seen.png"), *images, "--json", store=store)
+    assert seen.returncode == 0 and "unlike every training context" not in seen.stderr
+    assert json.loads(seen.stdout)["context_ood"]["score"] == 0.0

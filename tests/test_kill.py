@@ -1,0 +1,93 @@
+"""SIGKILL each long stage at seeded random moments: the store still verifies and a rerun completes."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from artifacts.store import Store
+from artifacts.verify import artifact_paths, verify_artifact
+from tests.htmcli.test_cli import htm
+
+KILLS_PER_STAGE = 2
+TRAINING = ["--preset", "tiny", "--seed", "1", "--epochs", "3", "--batches-per-epoch", "8"]
+
+
+def stages(pipeline) -> dict[str, tuple[list[str], float]]:  # noqa: ANN001
+    """Each long stage's arguments, and about how long it computes (on an idle 2-core machine)."""
+    data = ["--dataset", pipeline.dataset.id]
+    return {
+        "collect": (["collect", "--preset", "tiny", "--seed", "1", "--contexts", "4"], 1.0),
+        "train-cvae": (["train-cvae", *data, *TRAINING], 1.5),
+        "train-cpc": (["train-cpc", *data, "--cvae", pipeline.cvae.id, *TRAINING], 3.0),
+        "train-inverse": (["train-inverse", *data, *TRAINING], 1.5),
+        "evaluate": (["evaluate", "--preset", "tiny", "--seed", "1", "--tasks", "1"], 2.0),
+    }
+
+
+def killed_after(args: list[str], store: Path, seconds: float) -> None:
+    """Start the stage, wait until it computes (its partial-work folder exists), then SIGKILL it later."""
+    env = {**os.environ, "HTM_DEBUG": ""}
+    cmd = [sys.executable, "-m", "htmcli", *args, "--store", str(store), "--quiet"]
+    work = store / ".work"
+    known = set(work.iterdir()) if work.exists() else set()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        if work.exists() and any(p.is_dir() for p in set(work.iterdir()) - known):
+            break
+        time.sleep(0.05)
+    time.sleep(seconds)
+    children = child_pids(proc.pid)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    deadline = time.monotonic() + 10
+    while any(alive(pid) for pid in children) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in children if alive(pid)], "worker processes outlived the killed stage"
+
+
+def child_pids(pid: int) -> list[int]:
+    """The processes whose parent is `pid` (Linux /proc)."""
+    children = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            children.append(int(stat.parent.name))
+    return children
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.parametrize("stage", ["collect", "train-cvae", "train-cpc", "train-inverse", "evaluate"])
+def test_a_killed_stage_leaves_a_verifiable_store_and_resumes(stage: str, tiny_pipeline, tmp_path) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    args, within = stages(tiny_pipeline)[stage]
+    rng = np.random.default_rng(sorted(stages(tiny_pipeline)).index(stage))
+    for moment in np.sort(rng.uniform(0.0, within, KILLS_PER_STAGE)):
+        killed_after(args, store, float(moment))
+        reports = [verify_artifact(Store(store), path) for path in artifact_paths(Store(store))]
+        damage = [r.damage for r in reports if r.damaged]
+        assert not damage, f"after a kill at {moment:.2f} s: {damage}"
+    rerun = htm(*args, "--json", store=store)
+    assert rerun.returncode == 0, rerun.stderr
+    assert Path(json.loads(rerun.stdout)["artifact"]).exists()
+    assert htm("verify", store=store).returncode == 0
+    assert not list(store.glob("*/*.partial"))
