@@ -45,15 +45,23 @@ from stages import progress
 from stages.config import EvaluateConfig, field_help, preset_config
 from stages.pipeline import Pipeline, cached_run, run_pipeline
 from stages.precision import resolve as resolve_precision
-from stages.tasks import held_out_tasks, read_tasks
+from stages.tasks import held_out_tasks, read_tasks, split_size
 
 TaskFile = Annotated[Path | None, typer.Option(help="Run these tasks instead of the held-out test tasks.")]
+Split = Annotated[
+    str,
+    typer.Option(
+        help="Held-out tasks to run: test (the 20 ordinary tasks) or stress (narrow gaps, corners and "
+        "the edges of the context range, labelled by stratum; all of them unless --tasks says fewer)."
+    ),
+]
 Tasks = Annotated[int | None, typer.Option("--tasks", help=field_help(EvaluateConfig, "n_tasks"))]
 
 
 def evaluate_command(
     domain: DomainOpt = "wall",
     task_file: TaskFile = None,
+    split: Split = "test",
     tasks: Tasks = None,
     cvae: CvaeRef = None,
     connectivity: ConnectivityRef = None,
@@ -82,8 +90,12 @@ def evaluate_command(
     and plan fidelity, feasibility and completeness. Reads the three models; writes an `evaluation`."""
     session = Session.open(store, json_out, quiet)
     dev = device(device_name)
-    config = preset_config(EvaluateConfig, preset, n_tasks=tasks)
-    task_list = read_tasks(task_file) if task_file else held_out_tasks(domain, config.n_tasks)
+    config = preset_config(EvaluateConfig, preset)
+    if task_file:
+        task_list = read_tasks(task_file)
+    else:
+        n_tasks = tasks if tasks is not None else split_size(domain, split, config.n_tasks)
+        task_list = held_out_tasks(domain, n_tasks, split)
     if not task_list:
         raise HtmError("--tasks must be at least 1")
     models = resolve_models(session, cvae, connectivity, inverse, task_list[0].domain)

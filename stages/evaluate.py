@@ -8,7 +8,7 @@ import torch
 
 from artifacts.h5io import write_array, write_json_attr
 from artifacts.store import Store
-from stages.execute import Episode, aggregate, run_tasks, write_episode, write_media
+from stages.execute import Episode, aggregate, per_stratum, run_tasks, write_episode, write_media
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import Models, PlanningSettings, evaluate_spec
 from stages.tasks import Task, tasks_digest, tasks_to_json
@@ -28,7 +28,8 @@ def evaluate(
 
     def compute(work: Work) -> Writer:
         episodes.extend(run_tasks(store, tasks, models, settings, device))
-        work.summary = aggregate(episodes)
+        strata = per_stratum(tasks, episodes)
+        work.summary = {**aggregate(episodes), **({"strata": strata} if strata else {})}
 
         def write(f: h5py.File) -> None:
             _write_table(f, episodes)

@@ -214,6 +214,18 @@ def aggregate(episodes: list[Episode]) -> dict[str, float]:
     return {k: round(v, 4) if isinstance(v, float) else v for k, v in summary.items()}
 
 
+def per_stratum(tasks: list[Task], episodes: list[Episode]) -> dict[str, dict[str, float]]:
+    """Task count and success rate of each stratum among labelled tasks (empty when none is labelled)."""
+    groups: dict[str, list[bool]] = {}
+    for task, episode in zip(tasks, episodes, strict=True):
+        if task.stratum is not None:
+            groups.setdefault(task.stratum, []).append(episode.success)
+    return {
+        name: {"tasks": len(results), "success_rate": round(float(np.mean(results)), 4)}
+        for name, results in groups.items()
+    }
+
+
 def write_episode(group: h5py.Group, episode: Episode, with_frames: bool) -> None:
     if with_frames:
         write_images(group, "observations", np.stack(episode.observations))

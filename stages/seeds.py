@@ -7,6 +7,7 @@ import numpy as np
 TRAIN_STREAM = 0
 TEST_STREAM = 1
 TASK_STREAM = 2
+STRESS_STREAM = 3
 TASK_ENTROPY = 20_200_712
 
 
@@ -23,3 +24,8 @@ def test_task_rng(index: int) -> np.random.Generator:
 def train_task_rng(seed: int, index: int) -> np.random.Generator:
     """Start and goal for a task in training context `index`."""
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(TASK_STREAM, index)))
+
+
+def stress_task_rng(index: int) -> np.random.Generator:
+    """The generator of stress task `index` (independent of training and of the test split)."""
+    return np.random.default_rng(np.random.SeedSequence(TASK_ENTROPY, spawn_key=(STRESS_STREAM, index)))

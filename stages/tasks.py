@@ -6,18 +6,19 @@ import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
 
 from artifacts.errors import HtmError
 from artifacts.keys import canonical_json
-from stages.domains import make_domain
+from stages.domains import STRESS_SPLITS, make_domain
 from stages.domains.base import Domain
 from stages.images import save_png
-from stages.seeds import context_rng, test_task_rng, train_task_rng
+from stages.seeds import context_rng, stress_task_rng, test_task_rng, train_task_rng
 
-SPLITS = ("test", "train")
+SPLITS = ("test", "train", "stress")
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,8 @@ class Task:
     max_steps: int | None = None
     replan_every: int | None = None
     threshold: float | None = None
+    stratum: str | None = None
+    """The kind of difficulty a stress task was drawn for (None for other tasks)."""
 
     def to_json(self, domain: Domain) -> dict[str, Any]:
         data: dict[str, Any] = {
@@ -37,14 +40,17 @@ class Task:
             "start": domain.state_to_json(self.start),
             "goal": domain.state_to_json(self.goal),
         }
-        for name in ("max_steps", "replan_every", "threshold"):
+        for name in ("max_steps", "replan_every", "threshold", "stratum"):
             if getattr(self, name) is not None:
                 data[name] = getattr(self, name)
         return data
 
 
 def held_out_task(domain: Domain, split: str, index: int, seed: int = 0) -> Task:
-    """Task `index` of a split; in `test`, even indices have the straight line blocked by the obstacle."""
+    """Task `index` of a split; in `test`, even indices have the straight line blocked by the obstacle;
+    in `stress`, the strata take turns."""
+    if split == "stress":
+        return _stress_task(domain, index)
     if split == "test":
         context, start, goal = domain.sample_task(test_task_rng(index), blocked=index % 2 == 0)
     elif split == "train":
@@ -53,6 +59,25 @@ def held_out_task(domain: Domain, split: str, index: int, seed: int = 0) -> Task
     else:
         raise HtmError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
     return Task(domain.name, context, start, goal)
+
+
+def stress_split(domain_name: str) -> ModuleType:
+    """The module drawing a domain's stress tasks; an error when the domain has none."""
+    if domain_name not in STRESS_SPLITS:
+        raise HtmError(f"the {domain_name} domain has no stress split; use --split test")
+    return STRESS_SPLITS[domain_name]
+
+
+def _stress_task(domain: Domain, index: int) -> Task:
+    split = stress_split(domain.name)
+    stratum = split.stratum_of(index)
+    context, start, goal = split.stress_task(domain, stress_task_rng(index), stratum)
+    return Task(domain.name, context, start, goal, stratum=stratum)
+
+
+def split_size(domain_name: str, split: str, default: int) -> int:
+    """How many tasks `htm evaluate` runs from a split when not told: all stress tasks, else `default`."""
+    return int(stress_split(domain_name).TASKS) if split == "stress" else default
 
 
 def _valid_pair(
@@ -89,7 +114,15 @@ def task_from_json(data: Any, where: str) -> Task:
         max_steps=_optional(data, "max_steps", int, where),
         replan_every=_optional(data, "replan_every", int, where),
         threshold=_optional(data, "threshold", float, where),
+        stratum=_stratum(data, where),
     )
+
+
+def _stratum(data: dict[str, Any], where: str) -> str | None:
+    value = data.get("stratum")
+    if value is not None and not isinstance(value, str):
+        raise HtmError(f"{where}: stratum must be a string, got {value!r}")
+    return value
 
 
 def _optional(data: dict[str, Any], name: str, cast: type, where: str) -> Any:
@@ -160,9 +193,11 @@ def tasks_digest(tasks: list[Task]) -> str:
     return hashlib.sha256(canonical_json(tasks_to_json(tasks)).encode()).hexdigest()
 
 
-def held_out_tasks(domain_name: str, n_tasks: int) -> list[Task]:
-    """The first `n_tasks` held-out test tasks of a domain."""
+def held_out_tasks(domain_name: str, n_tasks: int, split: str = "test") -> list[Task]:
+    """The first `n_tasks` held-out tasks of a domain's `test` or `stress` split."""
+    if split not in ("test", "stress"):
+        raise HtmError(f"unknown held-out split {split!r}; choose test or stress")
     domain = make_domain(domain_name)
-    tasks = [held_out_task(domain, "test", i) for i in range(n_tasks)]
+    tasks = [held_out_task(domain, split, i) for i in range(n_tasks)]
     domain.close()
     return tasks

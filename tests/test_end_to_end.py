@@ -82,6 +82,19 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
     assert summary["tasks"] == 2
     for key in ("success_rate", "final_distance", "steps", "fidelity", "feasibility", "completeness"):
         assert key in summary
+    assert "strata" not in summary
+
+    stress = htm("evaluate", "--split", "stress", "--tasks", "6", "--preset", "tiny", "--json", store=store)
+    assert stress.returncode == 0, stress.stderr
+    strata = json.loads(stress.stdout)["strata"]
+    assert {name: s["tasks"] for name, s in strata.items()} == {
+        "narrow_gap": 2,
+        "edge_corridor": 1,
+        "wall_face": 1,
+        "table_corner": 1,
+        "in_gap": 1,
+    }
+    assert all(0.0 <= s["success_rate"] <= 1.0 for s in strata.values())
 
 
 def test_sigkilled_training_resumes_from_its_last_epoch(tiny_pipeline, tmp_path: Path) -> None:

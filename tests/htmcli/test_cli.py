@@ -160,6 +160,15 @@ def test_task_command_writes_files(tmp_path: Path) -> None:
     assert (tmp_path / "u" / "task.json").read_text() == (tmp_path / "t" / "task.json").read_text()
 
 
+def test_task_command_writes_a_labelled_stress_task(tmp_path: Path) -> None:
+    result = htm("task", "--split", "stress", "--index", "4", "--out", str(tmp_path / "s"), "--json")
+    assert result.returncode == 0, result.stderr
+    payload = json.loads(result.stdout)
+    assert payload["stratum"] == "in_gap"
+    assert json.loads((tmp_path / "s" / "task.json").read_text())["stratum"] == "in_gap"
+    assert_one_line_error(htm("task", "--split", "hard", "--out", str(tmp_path / "h")), "unknown split")
+
+
 def test_odd_sized_and_grayscale_images_are_converted_with_a_warning(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     task_dir = tmp_path / "t"
