@@ -26,6 +26,7 @@ from htmcli.options import (
     WorkersOpt,
 )
 from htmcli.planning import (
+    AvoidAlike,
     AvoidStalled,
     Lookahead,
     MaxSteps,
@@ -77,6 +78,7 @@ def evaluate_command(
     lookahead: Lookahead = None,
     reach_margin: ReachMargin = None,
     avoid_stalled: AvoidStalled = None,
+    avoid_alike: AvoidAlike = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -113,6 +115,7 @@ def evaluate_command(
         lookahead=lookahead,
         reach_margin=reach_margin,
         avoid_stalled=avoid_stalled,
+        avoid_alike=avoid_alike,
         precision=resolve_precision(precision, dev.type),
     )
     from stages.evaluate import evaluate

@@ -63,6 +63,10 @@ AvoidStalled = Annotated[
     bool | None,
     typer.Option("--avoid-stalled/--no-avoid-stalled", help=field_help(ExecuteConfig, "avoid_stalled")),
 ]
+AvoidAlike = Annotated[
+    bool | None,
+    typer.Option("--avoid-alike/--no-avoid-alike", help=field_help(ExecuteConfig, "avoid_alike")),
+]
 
 
 def check_weight(weight: str | None) -> None:
@@ -263,6 +267,7 @@ def execute_command(
     lookahead: Lookahead = None,
     reach_margin: ReachMargin = None,
     avoid_stalled: AvoidStalled = None,
+    avoid_alike: AvoidAlike = None,
     store: StoreOpt = None,
     json_out: JsonOpt = False,
     force: ForceOpt = False,
@@ -293,6 +298,7 @@ def execute_command(
         lookahead=lookahead,
         reach_margin=reach_margin,
         avoid_stalled=avoid_stalled,
+        avoid_alike=avoid_alike,
         precision=resolve_precision(precision, dev.type),
     )
     from stages.execute import execute, media_paths

@@ -161,6 +161,9 @@ class ExecuteConfig:
     """Replan at once when the waypoint has not advanced for this many steps."""
     avoid_stalled: bool = True
     """Leave a waypoint the controller stalled on out of every later plan of the episode."""
+    avoid_alike: bool = True
+    """With avoid_stalled, also leave out every node the energy model links both ways to the stalled
+    waypoint at the plan's edge threshold (its look-alikes), so that one stall clears that place."""
 
 
 @dataclass(frozen=True)

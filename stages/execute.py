@@ -52,7 +52,8 @@ class Episode:
     final_distance: float = float("inf")
     blocked: bool = False
     avoided: list[int] = field(default_factory=list)
-    """Graph nodes left out of later plans because the controller stalled on them, in order."""
+    """Graph nodes left out of later plans because the controller stalled on them (or on a look-alike),
+    in order."""
 
     @property
     def steps(self) -> int:
@@ -153,7 +154,9 @@ def run_episode(
         if step and (step % limits.replan_every == 0 or is_stalled):
             stuck_on = plan.nodes[follower.target]
             if config.avoid_stalled and is_stalled and stuck_on < planner.size:
-                episode.avoided.append(stuck_on)
+                threshold = follower.reach_threshold(plan)
+                region = planner.alike(stuck_on, threshold) if config.avoid_alike else [stuck_on]
+                episode.avoided.extend(n for n in region if n not in set(episode.avoided))
             plan, stalled = replan(obs), 0
             last_target = follower.target
         action = follower.act(obs, plan)

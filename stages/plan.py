@@ -20,7 +20,7 @@ from stages.hallucinate import hallucinate
 from stages.images import display_size, resize, save_gif, save_png, strip
 from stages.models import load_connectivity
 from stages.nets import Connectivity
-from stages.planning import shortest_path
+from stages.planning import normalised_log_scores, shortest_path
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 
 VERSION = 1
@@ -63,10 +63,19 @@ class Planner:
         self, graph: Graph, model: Connectivity, weight: str, config: PlanConfig, device: torch.device
     ):
         self.graph, self.model, self.weight, self.config, self.device = graph, model, weight, config, device
+        self._log_p: np.ndarray | None = None
 
     @property
     def size(self) -> int:
         return len(self.graph.images)
+
+    def alike(self, node: int, threshold: float) -> list[int]:
+        """`node` and every graph node linked to it both ways with log p >= threshold."""
+        if self._log_p is None:
+            self._log_p = normalised_log_scores(self.graph.log_scores)
+        linked = (self._log_p[node] >= threshold) & (self._log_p[:, node] >= threshold)
+        linked[node] = True
+        return [int(i) for i in np.nonzero(linked)[0]]
 
     def embed(self, images: np.ndarray) -> torch.Tensor:
         return embed(self.model, images, self.graph.context, self.device)

@@ -170,16 +170,22 @@ class StuckPlanner:
     def embed(self, images: np.ndarray) -> torch.Tensor:
         return torch.zeros(len(images), 1)
 
+    def alike(self, node: int, threshold: float) -> list[int]:
+        """Node k looks like node k + 5."""
+        return [node, node + 5] if node < 5 else [node]
+
     def log_p_to_plan(self, z: torch.Tensor, plan: VisualPlan) -> np.ndarray:
         return np.full(len(plan.nodes), -50.0)
 
 
-def stuck_episode(avoid_stalled: bool) -> tuple[Episode, StuckPlanner]:
+def stuck_episode(avoid_stalled: bool, avoid_alike: bool = False) -> tuple[Episode, StuckPlanner]:
     """12 steps on a plan the controller never advances along, replanning after every 3."""
     images, context = np.zeros((10, 32, 32, 3), np.uint8), np.zeros((32, 32, 3), np.uint8)
     planner = StuckPlanner(Graph(images, context, torch.zeros(10, 1), np.zeros((10, 10))))
     domain = make_domain("wall")
-    config = ExecuteConfig(max_steps=12, replan_every=1000, stall_steps=3, avoid_stalled=avoid_stalled)
+    config = ExecuteConfig(
+        max_steps=12, replan_every=1000, stall_steps=3, avoid_stalled=avoid_stalled, avoid_alike=avoid_alike
+    )
     inverse = InverseModel(32, (8,), 2, 0.05)
     episode = run_episode(domain, held_out_task(domain, "test", 0), planner, inverse, config, CPU)  # type: ignore[arg-type]
     domain.close()
@@ -196,3 +202,16 @@ def test_a_waypoint_the_controller_stalls_on_is_avoided_afterwards() -> None:
 def test_stalled_waypoints_stay_in_plans_when_avoidance_is_off() -> None:
     episode, planner = stuck_episode(avoid_stalled=False)
     assert episode.avoided == [] and planner.calls == [[], [], [], []]
+
+
+def test_a_stall_clears_the_waypoints_look_alikes_too() -> None:
+    episode, planner = stuck_episode(avoid_stalled=True, avoid_alike=True)
+    assert episode.avoided == [0, 5, 1, 6, 2, 7]
+    assert planner.calls == [[], [0, 5], [0, 5, 1, 6], [0, 5, 1, 6, 2, 7]]
+
+
+def test_look_alikes_are_the_nodes_linked_both_ways() -> None:
+    planner = line_planner([0.1, 0.11, 0.12, 0.5, 0.51, 0.9])
+    assert planner.alike(0, np.log(0.2)) == [0, 1, 2]
+    assert planner.alike(3, np.log(0.2)) == [3, 4]
+    assert planner.alike(5, np.log(0.2)) == [5]
