@@ -119,6 +119,17 @@ def geometry_for(domain: Domain, image_size: int) -> SceneGeometry:
     return SceneGeometry(metres_per_pixel=domain.metres_per_pixel * domain.image_size / image_size)
 
 
+def stalled_region(planner: Planner, plan: VisualPlan, follower: Follower, alike: bool) -> list[int]:
+    """The graph nodes to leave out after a stall on the target waypoint: that waypoint or, when the target
+    is the goal, the waypoint the failed edge into the goal leaves from; with `alike`, their look-alikes."""
+    stuck_on = plan.nodes[follower.target]
+    if stuck_on >= planner.size:
+        stuck_on = plan.nodes[follower.target - 1]
+    if stuck_on >= planner.size:
+        return []
+    return planner.alike(stuck_on, follower.reach_threshold(plan)) if alike else [stuck_on]
+
+
 def run_episode(
     domain: Domain,
     task: Task,
@@ -152,10 +163,8 @@ def run_episode(
             break
         is_stalled = stalled >= limits.stall_steps
         if step and (step % limits.replan_every == 0 or is_stalled):
-            stuck_on = plan.nodes[follower.target]
-            if config.avoid_stalled and is_stalled and stuck_on < planner.size:
-                threshold = follower.reach_threshold(plan)
-                region = planner.alike(stuck_on, threshold) if config.avoid_alike else [stuck_on]
+            if config.avoid_stalled and is_stalled:
+                region = stalled_region(planner, plan, follower, config.avoid_alike)
                 episode.avoided.extend(n for n in region if n not in set(episode.avoided))
             plan, stalled = replan(obs), 0
             last_target = follower.target

@@ -178,10 +178,19 @@ class StuckPlanner:
         return np.full(len(plan.nodes), -50.0)
 
 
-def stuck_episode(avoid_stalled: bool, avoid_alike: bool = False) -> tuple[Episode, StuckPlanner]:
+class StuckOnGoalPlanner(StuckPlanner):
+    """Like StuckPlanner, but the observation links to every waypoint and never to the goal."""
+
+    def log_p_to_plan(self, z: torch.Tensor, plan: VisualPlan) -> np.ndarray:
+        return np.array([0.0] * (len(plan.nodes) - 1) + [-50.0])
+
+
+def stuck_episode(
+    avoid_stalled: bool, avoid_alike: bool = False, planner_type: type[StuckPlanner] = StuckPlanner
+) -> tuple[Episode, StuckPlanner]:
     """12 steps on a plan the controller never advances along, replanning after every 3."""
     images, context = np.zeros((10, 32, 32, 3), np.uint8), np.zeros((32, 32, 3), np.uint8)
-    planner = StuckPlanner(Graph(images, context, torch.zeros(10, 1), np.zeros((10, 10))))
+    planner = planner_type(Graph(images, context, torch.zeros(10, 1), np.zeros((10, 10))))
     domain = make_domain("wall")
     config = ExecuteConfig(
         max_steps=12, replan_every=1000, stall_steps=3, avoid_stalled=avoid_stalled, avoid_alike=avoid_alike
@@ -215,3 +224,9 @@ def test_look_alikes_are_the_nodes_linked_both_ways() -> None:
     assert planner.alike(0, np.log(0.2)) == [0, 1, 2]
     assert planner.alike(3, np.log(0.2)) == [3, 4]
     assert planner.alike(5, np.log(0.2)) == [5]
+
+
+def test_a_stall_on_the_goal_clears_the_waypoint_the_failed_edge_leaves_from() -> None:
+    episode, planner = stuck_episode(avoid_stalled=True, planner_type=StuckOnGoalPlanner)
+    assert all(plan.nodes[-1] == planner.size + 1 for plan in episode.plans)
+    assert episode.avoided and episode.avoided == [plan.nodes[-2] for plan in episode.plans[:-1]]
