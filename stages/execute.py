@@ -64,7 +64,8 @@ class Episode:
     labels: TaskLabels = field(default_factory=dict)
     action_dim: int = 2
     avoided: list[int] = field(default_factory=list)
-    """Graph nodes left out of later plans because the controller stalled on them, in order."""
+    """Graph nodes left out of later plans because the controller stalled on them (or on a look-alike),
+    in order."""
 
     @property
     def steps(self) -> int:
@@ -134,6 +135,17 @@ class Follower:
         return self.inverse(batch[:1], batch[1:], self.context)[0].cpu().numpy()
 
 
+def stalled_region(planner: Planner, plan: VisualPlan, follower: Follower, alike: bool) -> list[int]:
+    """The graph nodes to leave out after a stall on the target waypoint: that waypoint or, when the target
+    is the goal, the waypoint the failed edge into the goal leaves from; with `alike`, their look-alikes."""
+    stuck_on = plan.nodes[follower.target]
+    if stuck_on >= planner.size:
+        stuck_on = plan.nodes[follower.target - 1]
+    if stuck_on >= planner.size:
+        return []
+    return planner.alike(stuck_on, follower.reach_threshold(plan)) if alike else [stuck_on]
+
+
 def run_episode(
     domain: Domain,
     task: Task,
@@ -165,9 +177,9 @@ def run_episode(
             break
         is_stalled = stalled >= limits.stall_steps
         if step and (step % limits.replan_every == 0 or is_stalled):
-            stuck_on = plan.nodes[follower.target]
-            if config.avoid_stalled and is_stalled and stuck_on < planner.size:
-                episode.avoided.append(stuck_on)
+            if config.avoid_stalled and is_stalled:
+                region = stalled_region(planner, plan, follower, config.avoid_alike)
+                episode.avoided.extend(n for n in region if n not in set(episode.avoided))
             plan, stalled = replan(obs), 0
             last_target = follower.target
         action = follower.act(obs, plan)
@@ -248,6 +260,18 @@ def label_groups(episodes: list[Episode]) -> dict[str, list[Episode]]:
                     e for e, value in zip(episodes, values, strict=True) if str(value) == level
                 ]
     return groups
+
+
+def per_stratum(tasks: list[Task], episodes: list[Episode]) -> dict[str, dict[str, float]]:
+    """Task count and success rate of each stratum among labelled tasks (empty when none is labelled)."""
+    groups: dict[str, list[bool]] = {}
+    for task, episode in zip(tasks, episodes, strict=True):
+        if task.stratum is not None:
+            groups.setdefault(task.stratum, []).append(episode.success)
+    return {
+        name: {"tasks": len(results), "success_rate": round(float(np.mean(results)), 4)}
+        for name, results in groups.items()
+    }
 
 
 def write_episode(group: h5py.Group, episode: Episode, with_frames: bool) -> None:

@@ -6,6 +6,7 @@ import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -13,12 +14,12 @@ import numpy as np
 from artifacts.errors import HtmError
 from artifacts.keys import canonical_json
 from stages import progress
-from stages.domains import make_domain
+from stages.domains import make_domain, stress_split
 from stages.domains.base import Domain
 from stages.images import save_png
-from stages.seeds import context_rng, test_task_rng, train_task_rng
+from stages.seeds import context_rng, stress_task_rng, test_task_rng, train_task_rng
 
-SPLITS = ("test", "train")
+SPLITS = ("test", "train", "stress")
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,8 @@ class Task:
     max_steps: int | None = None
     replan_every: int | None = None
     threshold: float | None = None
+    stratum: str | None = None
+    """The kind of difficulty a stress task was drawn for (None for other tasks)."""
 
     def to_json(self, domain: Domain) -> dict[str, Any]:
         data: dict[str, Any] = {
@@ -38,7 +41,7 @@ class Task:
             "start": domain.state_to_json(self.start),
             "goal": domain.state_to_json(self.goal),
         }
-        for name in ("max_steps", "replan_every", "threshold"):
+        for name in ("max_steps", "replan_every", "threshold", "stratum"):
             if getattr(self, name) is not None:
                 data[name] = getattr(self, name)
         return data
@@ -46,7 +49,10 @@ class Task:
 
 def held_out_task(domain: Domain, split: str, index: int, seed: int = 0) -> Task:
     """Task `index` of a split: `test` draws from a stream disjoint from training (the domain decides what
-    kind of task each index is), `train` from training context `index` of collection `seed`."""
+    kind of task each index is), `train` from training context `index` of collection `seed`, `stress` from
+    the domain's stress split (its strata taking turns)."""
+    if split == "stress":
+        return _stress_task(domain, index)
     if split == "test":
         context, start, goal = domain.sample_test_task(test_task_rng(index), index)
     elif split == "train":
@@ -55,6 +61,26 @@ def held_out_task(domain: Domain, split: str, index: int, seed: int = 0) -> Task
     else:
         raise HtmError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
     return Task(domain.spec.name, context, start, goal)
+
+
+def domain_stress_split(domain_name: str) -> ModuleType:
+    """The module drawing a domain's stress tasks; an error when the domain has none."""
+    split = stress_split(domain_name)
+    if split is None:
+        raise HtmError(f"the {domain_name} domain has no stress split; use --split test")
+    return split
+
+
+def _stress_task(domain: Domain, index: int) -> Task:
+    split = domain_stress_split(domain.spec.name)
+    stratum = split.stratum_of(index)
+    context, start, goal = split.stress_task(domain, stress_task_rng(index), stratum)
+    return Task(domain.spec.name, context, start, goal, stratum=stratum)
+
+
+def split_size(domain_name: str, split: str, default: int) -> int:
+    """How many tasks `htm evaluate` runs from a split when not told: all stress tasks, else `default`."""
+    return int(domain_stress_split(domain_name).TASKS) if split == "stress" else default
 
 
 def _valid_pair(
@@ -93,7 +119,15 @@ def task_from_json(data: Any, where: str) -> Task:
         max_steps=_optional(data, "max_steps", int, where),
         replan_every=_optional(data, "replan_every", int, where),
         threshold=_optional(data, "threshold", float, where),
+        stratum=_stratum(data, where),
     )
+
+
+def _stratum(data: dict[str, Any], where: str) -> str | None:
+    value = data.get("stratum")
+    if value is not None and not isinstance(value, str):
+        raise HtmError(f"{where}: stratum must be a string, got {value!r}")
+    return value
 
 
 def _optional(data: dict[str, Any], name: str, cast: type, where: str) -> Any:
@@ -173,9 +207,11 @@ def tasks_digest(tasks: list[Task]) -> str:
     return hashlib.sha256(canonical_json(tasks_to_json(tasks)).encode()).hexdigest()
 
 
-def held_out_tasks(domain_name: str, n_tasks: int) -> list[Task]:
-    """The first `n_tasks` held-out test tasks of a domain."""
+def held_out_tasks(domain_name: str, n_tasks: int, split: str = "test") -> list[Task]:
+    """The first `n_tasks` held-out tasks of a domain's `test` or `stress` split."""
+    if split not in ("test", "stress"):
+        raise HtmError(f"unknown held-out split {split!r}; choose test or stress")
     domain = make_domain(domain_name)
-    tasks = [held_out_task(domain, "test", i) for i in range(n_tasks)]
+    tasks = [held_out_task(domain, split, i) for i in range(n_tasks)]
     domain.close()
     return tasks

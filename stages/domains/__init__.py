@@ -33,10 +33,26 @@ def domain_spec(name: str) -> DomainSpec:
     return spec
 
 
+def stress_split(name: str) -> ModuleType | None:
+    """The module drawing a domain's stress tasks (`STRATA`, `TASKS`, `stratum_of`, `stress_task`), or None
+    when the domain has no stress split."""
+    split: ModuleType | None = getattr(_package(name), "STRESS", None)
+    return split
+
+
 def make_domain(name: str) -> Domain:
     """A fresh simulator of the domain; ValueError for an unknown name."""
     domain: Domain = _package(name).make_domain()
     return domain
 
 
-__all__ = ["Domain", "DomainSpec", "PlanScores", "TaskLabels", "domain_names", "domain_spec", "make_domain"]
+__all__ = [
+    "Domain",
+    "DomainSpec",
+    "PlanScores",
+    "TaskLabels",
+    "domain_names",
+    "domain_spec",
+    "make_domain",
+    "stress_split",
+]

@@ -170,16 +170,31 @@ class StuckPlanner:
     def embed(self, images: np.ndarray) -> torch.Tensor:
         return torch.zeros(len(images), 1)
 
+    def alike(self, node: int, threshold: float) -> list[int]:
+        """Node k looks like node k + 5."""
+        return [node, node + 5] if node < 5 else [node]
+
     def log_p_to_plan(self, z: torch.Tensor, plan: VisualPlan) -> np.ndarray:
         return np.full(len(plan.nodes), -50.0)
 
 
-def stuck_episode(avoid_stalled: bool) -> tuple[Episode, StuckPlanner]:
+class StuckOnGoalPlanner(StuckPlanner):
+    """Like StuckPlanner, but the observation links to every waypoint and never to the goal."""
+
+    def log_p_to_plan(self, z: torch.Tensor, plan: VisualPlan) -> np.ndarray:
+        return np.array([0.0] * (len(plan.nodes) - 1) + [-50.0])
+
+
+def stuck_episode(
+    avoid_stalled: bool, avoid_alike: bool = False, planner_type: type[StuckPlanner] = StuckPlanner
+) -> tuple[Episode, StuckPlanner]:
     """12 steps on a plan the controller never advances along, replanning after every 3."""
     images, context = np.zeros((10, 32, 32, 3), np.uint8), np.zeros((32, 32, 3), np.uint8)
-    planner = StuckPlanner(Graph(images, context, torch.zeros(10, 1), np.zeros((10, 10))))
+    planner = planner_type(Graph(images, context, torch.zeros(10, 1), np.zeros((10, 10))))
     domain = make_domain("wall")
-    config = ExecuteConfig(max_steps=12, replan_every=1000, stall_steps=3, avoid_stalled=avoid_stalled)
+    config = ExecuteConfig(
+        max_steps=12, replan_every=1000, stall_steps=3, avoid_stalled=avoid_stalled, avoid_alike=avoid_alike
+    )
     inverse = InverseModel(32, (8,), 2, 0.05)
     episode = run_episode(domain, held_out_task(domain, "test", 0), planner, inverse, config, CPU)  # type: ignore[arg-type]
     domain.close()
@@ -222,3 +237,22 @@ def test_aggregate_reports_the_tight_success_rate_when_the_domain_has_one() -> N
     summary = aggregate([finished(True, {}, tight=True), finished(True, {}, tight=False)])
     assert summary["success_rate"] == 1.0 and summary["success_rate_tight"] == 0.5
     assert finished(True, {}, tight=False).summary()["success_tight"] is False
+
+
+def test_a_stall_clears_the_waypoints_look_alikes_too() -> None:
+    episode, planner = stuck_episode(avoid_stalled=True, avoid_alike=True)
+    assert episode.avoided == [0, 5, 1, 6, 2, 7]
+    assert planner.calls == [[], [0, 5], [0, 5, 1, 6], [0, 5, 1, 6, 2, 7]]
+
+
+def test_look_alikes_are_the_nodes_linked_both_ways() -> None:
+    planner = line_planner([0.1, 0.11, 0.12, 0.5, 0.51, 0.9])
+    assert planner.alike(0, np.log(0.2)) == [0, 1, 2]
+    assert planner.alike(3, np.log(0.2)) == [3, 4]
+    assert planner.alike(5, np.log(0.2)) == [5]
+
+
+def test_a_stall_on_the_goal_clears_the_waypoint_the_failed_edge_leaves_from() -> None:
+    episode, planner = stuck_episode(avoid_stalled=True, planner_type=StuckOnGoalPlanner)
+    assert all(plan.nodes[-1] == planner.size + 1 for plan in episode.plans)
+    assert episode.avoided and episode.avoided == [plan.nodes[-2] for plan in episode.plans[:-1]]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from stages.domains.wall import stress as STRESS  # noqa: N812
 from stages.domains.wall.spec import SPEC
 
 if TYPE_CHECKING:
@@ -16,4 +17,4 @@ def make_domain() -> Domain:
     return WallDomain()
 
 
-__all__ = ["SPEC", "make_domain"]
+__all__ = ["SPEC", "STRESS", "make_domain"]
