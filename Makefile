@@ -2,16 +2,19 @@
 VENV ?= .venv
 PY := $(VENV)/bin/python
 TORCH ?= torch==2.13.0
+# Sawyer scene files for the arm domain, read from the installed package (its code is never imported).
+METAWORLD ?= metaworld==3.1.1
 STORE ?= htm-store
 export MUJOCO_GL ?= egl
 
 .PHONY: install test lint demo clean-store
 
-$(VENV)/.installed: pyproject.toml
+$(VENV)/.installed: pyproject.toml Makefile
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet "$(TORCH)"
 	$(PY) -m pip install --quiet -e ".[dev]"
+	$(PY) -m pip install --quiet --no-deps "$(METAWORLD)"
 	touch $@
 
 install: $(VENV)/.installed

@@ -1,0 +1,159 @@
+"""Whether a visual plan of the arm domain is physically possible, judged from its images alone.
+
+Each image is located by colour: the green block and the blue gripper are found as pixel centroids and
+mapped back to the table through the camera (which is orthographic, so the map is affine at a given height).
+A plan is feasible when, between every pair of consecutive images, neither the hand nor the block goes
+through the wall, the block moves only while held, and a held block is never let go.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from stages.domains.arm import geometry
+from stages.domains.arm.scene import BLOCK_HALF, CAMERA_VIEW_HEIGHT, camera_axes
+from stages.domains.base import PlanScores
+
+HAND_MARK_Z = 0.095
+"""Height that the centroid of the gripper's blue pixels (pads, claws and hand) is mapped back to."""
+HELD_TOLERANCE = 0.05
+"""Block and hand seen within this distance of each other count as the block held."""
+MOVE_TOLERANCE = 0.04
+"""A block seen to shift by more than this has moved."""
+
+
+@dataclass(frozen=True)
+class Sighting:
+    """Where one image shows the block and the hand on the table plane (None when not seen)."""
+
+    block: np.ndarray | None
+    hand: np.ndarray | None
+
+    @property
+    def held(self) -> bool:
+        if self.block is None or self.hand is None:
+            return False
+        return float(np.hypot(*(self.block - self.hand))) < HELD_TOLERANCE
+
+
+@dataclass
+class PlanCheck:
+    feasible: bool
+    around: bool
+    """The block ends on the other side of the wall from where it started without passing through it."""
+    problems: list[str] = field(default_factory=list)
+
+
+def _channels(image: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return tuple(image[..., channel].astype(np.int32) for channel in range(3))  # type: ignore[return-value]
+
+
+def green_mask(image: np.ndarray) -> np.ndarray:
+    red, green, blue = _channels(image)
+    return (green > 110) & (red < 90) & (blue < 90)
+
+
+def blue_mask(image: np.ndarray) -> np.ndarray:
+    red, green, blue = _channels(image)
+    return (blue > 140) & (red < 90) & (green < 140) & (blue > green + 60)
+
+
+def pixel_to_table(pixel: np.ndarray, size: int, height: float) -> np.ndarray:
+    """World (x, y) at ``height`` seen at float (row, col) ``pixel`` of a ``size`` x ``size`` image."""
+    position, right, up, _ = camera_axes()
+    scale = CAMERA_VIEW_HEIGHT / size
+    u = (float(pixel[1]) + 0.5 - size / 2) * scale
+    v = (size / 2 - float(pixel[0]) - 0.5) * scale
+    dz = height - position[2]
+    lhs = np.array([right[:2], up[:2]])
+    rhs = np.array([u - right[2] * dz, v - up[2] * dz])
+    return np.linalg.solve(lhs, rhs) + position[:2]
+
+
+def table_to_pixel(xy: np.ndarray, size: int, height: float) -> np.ndarray:
+    """Float (row, col) of the world point (x, y, height) in a ``size`` x ``size`` image."""
+    position, right, up, _ = camera_axes()
+    offset = np.array([xy[0], xy[1], height]) - position
+    scale = CAMERA_VIEW_HEIGHT / size
+    col = float(offset @ right) / scale + size / 2 - 0.5
+    row = size / 2 - 0.5 - float(offset @ up) / scale
+    return np.array([row, col])
+
+
+def _centroid(mask: np.ndarray) -> np.ndarray | None:
+    rows, cols = np.nonzero(mask)
+    if rows.size == 0:
+        return None
+    return np.array([rows.mean(), cols.mean()])
+
+
+def locate(image: np.ndarray) -> Sighting:
+    size = image.shape[0]
+    block_px, hand_px = _centroid(green_mask(image)), _centroid(blue_mask(image))
+    block = None if block_px is None else pixel_to_table(block_px, size, BLOCK_HALF)
+    hand = None if hand_px is None else pixel_to_table(hand_px, size, HAND_MARK_Z)
+    return Sighting(block, hand)
+
+
+def check_plan(images: np.ndarray) -> PlanCheck:
+    """Feasibility of a plan (images start to goal) and whether it takes the block around the wall.
+
+    An intermediate image where the arm hides the block or the gripper is skipped: the images on either
+    side of it are compared instead. The start and the goal must show both.
+    """
+    sightings = [locate(image) for image in images]
+    problems = [
+        f"image {index}: the {'block' if sightings[index].block is None else 'gripper'} is not visible"
+        for index in (0, len(sightings) - 1)
+        if not _complete(sightings[index])
+    ]
+    if not problems:
+        seen = [index for index, sighting in enumerate(sightings) if _complete(sighting)]
+        for a, b in zip(seen, seen[1:], strict=False):
+            problems += _transition_problems(a, b, sightings[a], sightings[b])
+    feasible = not problems
+    first, last = sightings[0].block, sightings[-1].block
+    around = (
+        feasible
+        and first is not None
+        and last is not None
+        and geometry.wall_side(first) != geometry.wall_side(last)
+    )
+    return PlanCheck(feasible, around, problems)
+
+
+def _complete(sighting: Sighting) -> bool:
+    return sighting.block is not None and sighting.hand is not None
+
+
+def _transition_problems(a: int, b: int, before: Sighting, after: Sighting) -> list[str]:
+    assert before.block is not None and before.hand is not None
+    assert after.block is not None and after.hand is not None
+    where = f"images {a}-{b}"
+    problems = []
+    if geometry.through_wall(before.hand, after.hand):
+        problems.append(f"{where}: the hand passes through the wall")
+    if geometry.through_wall(before.block, after.block):
+        problems.append(f"{where}: the block passes through the wall")
+    moved = float(np.hypot(*(after.block - before.block))) > MOVE_TOLERANCE
+    if moved and not before.held:
+        problems.append(f"{where}: the block moves without being held")
+    if before.held and not after.held:
+        problems.append(f"{where}: the block is let go")
+    return problems
+
+
+def score_plan(plan: np.ndarray, goal_image: np.ndarray) -> PlanScores:
+    """Fidelity: share of images showing both block and gripper. Feasibility: share of the transitions
+    between seen images without a violation (1.0 exactly when the plan is feasible). Completeness: 1.0 when
+    the plan is feasible and its last image shows the block where the goal image does."""
+    check = check_plan(plan)
+    sightings = [locate(image) for image in plan]
+    seen = sum(_complete(s) for s in sightings)
+    violating = {problem.split(":")[0] for problem in check.problems if problem.startswith("images")}
+    feasibility = 1.0 if check.feasible else max(0.0, 1.0 - max(len(violating), 1) / max(seen - 1, 1))
+    goal, last = locate(goal_image).block, sightings[-1].block
+    reaches = goal is not None and last is not None and float(np.hypot(*(goal - last))) < MOVE_TOLERANCE
+    return PlanScores(seen / len(sightings), feasibility, float(check.feasible and reaches))
