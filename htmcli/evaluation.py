@@ -16,6 +16,7 @@ from htmcli.options import (
     DeviceOpt,
     DomainOpt,
     ForceOpt,
+    FramesRef,
     InverseRef,
     JsonOpt,
     PrecisionOpt,
@@ -58,6 +59,7 @@ def evaluate_command(
     cvae: CvaeRef = None,
     connectivity: ConnectivityRef = None,
     inverse: InverseRef = None,
+    frames: FramesRef = None,
     samples: Samples = None,
     weight: Weight = None,
     reject_implausible: RejectImplausible = None,
@@ -89,7 +91,7 @@ def evaluate_command(
         task_list = held_out_tasks(domain, config.n_tasks)
     if not task_list:
         raise HtmError("--tasks must be at least 1")
-    models = resolve_models(session, cvae, connectivity, inverse, task_list[0].domain)
+    models = resolve_models(session, cvae, connectivity, inverse, task_list[0].domain, frames)
     settings = planning_settings(
         preset,
         task_list[0].domain,
@@ -125,8 +127,9 @@ def run_command(
     precision: PrecisionOpt = "auto",
     workers: WorkersOpt = None,
 ) -> None:
-    """Run every stage in order (collect, train-cvae, train-cpc, train-inverse, then evaluate on held-out
-    tasks), reusing cached artifacts. Prints the evaluation; `--json` adds every stage's result."""
+    """Run every stage in order (collect, train-cvae unless the domain plans over its dataset's frames,
+    train-cpc, train-inverse, then evaluate on held-out tasks), reusing cached artifacts. Prints the
+    evaluation; `--json` adds every stage's result."""
     session = Session.open(store, json_out, quiet)
     started = time.perf_counter()
     if workers is not None and workers < 1:

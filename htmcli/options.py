@@ -40,3 +40,11 @@ CvaeRef = Annotated[str | None, ref_option("cvae")]
 ConnectivityRef = Annotated[str | None, ref_option("connectivity")]
 InverseRef = Annotated[str | None, ref_option("inverse")]
 NodesRef = Annotated[str | None, ref_option("nodes")]
+FramesRef = Annotated[
+    str | None,
+    typer.Option(
+        "--frames",
+        help="Build the graph from frames of this dataset (a path to its .h5 or its id) instead of "
+        "hallucinations [default for a domain with one environment: the connectivity model's dataset].",
+    ),
+]

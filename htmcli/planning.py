@@ -12,11 +12,13 @@ import numpy as np
 import typer
 
 from artifacts.errors import HtmError
+from artifacts.store import ArtifactInfo
 from htmcli.options import (
     ConnectivityRef,
     CvaeRef,
     DeviceOpt,
     ForceOpt,
+    FramesRef,
     InverseRef,
     JsonOpt,
     NodesRef,
@@ -27,6 +29,7 @@ from htmcli.options import (
     StoreOpt,
 )
 from htmcli.session import Session, device
+from stages import progress
 from stages.config import (
     ExecuteConfig,
     GraphConfig,
@@ -127,6 +130,11 @@ def hallucinate_command(
 
 def build_graph_command(
     nodes: NodesRef = None,
+    frames: FramesRef = None,
+    count: Annotated[
+        int | None,
+        typer.Option("--count", help="Frames drawn as the graph's nodes with --frames."),
+    ] = None,
     connectivity: ConnectivityRef = None,
     weight: Weight = None,
     reject_implausible: RejectImplausible = None,
@@ -135,17 +143,23 @@ def build_graph_command(
     force: ForceOpt = False,
     device_name: DeviceOpt = "auto",
     seed: Annotated[
-        int, typer.Option("--seed", help="Accepted like every stage's; the graph is deterministic.")
+        int, typer.Option("--seed", help="Which frames --frames draws; otherwise the graph is deterministic.")
     ] = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
 ) -> None:
-    """Embed every node once and score all N x N transitions as one matrix product. Reads `nodes` and a
-    `connectivity` model; writes a `graph` artifact (embeddings, log scores, edge weights) and a PNG contact
-    sheet of the samples it left out as implausible beside it."""
+    """Embed every node once and score all N x N transitions as one matrix product. Reads `nodes` (or
+    `--frames DATASET`: --count frames drawn with --seed become the nodes) and a `connectivity` model;
+    writes a `graph` artifact (embeddings, log scores, edge weights) and a PNG contact sheet of the samples
+    it left out as implausible beside it."""
     session = Session.open(store, json_out, quiet)
     check_weight(weight)
-    nodes_info = session.resolve(nodes, "nodes")
+    if frames is not None and nodes is not None:
+        raise HtmError("pass either --nodes or --frames, not both")
+    if frames is not None:
+        nodes_info = frames_as_nodes(session, frames, connectivity, count, seed, preset, force)
+    else:
+        nodes_info = session.resolve(nodes, "nodes")
     model = session.resolve(connectivity, "connectivity", nodes_info.domain)
     config = preset_config(
         GraphConfig, preset, nodes_info.domain, weight=weight, reject_implausible=reject_implausible
@@ -154,6 +168,25 @@ def build_graph_command(
 
     outcome = build_graph(session.store, nodes_info, model, config, device(device_name), force)
     session.emit(outcome, rejected_sheet=rejected_sheet(outcome.info.path, nodes_info.path))
+
+
+def frames_as_nodes(
+    session: Session,
+    frames: str,
+    connectivity: str | None,
+    count: int | None,
+    seed: int,
+    preset: str,
+    force: bool,
+) -> ArtifactInfo:
+    """A `nodes` artifact of dataset frames at the connectivity model's image size."""
+    data = session.resolve(frames, "dataset")
+    model = session.resolve(connectivity, "connectivity", data.domain)
+    n = preset_config(HallucinateConfig, preset, data.domain, n_samples=count).n_samples
+    from stages.frame_nodes import frame_nodes
+
+    size = int(model.params["image_size"])
+    return frame_nodes(session.store, data, n, seed, size, force).info
 
 
 def rejected_sheet(graph_path: Path, nodes_path: Path) -> str | None:
@@ -171,10 +204,13 @@ def rejected_sheet(graph_path: Path, nodes_path: Path) -> str | None:
 
 
 def plan_command(
-    context: ImagePath,
     start: ImagePath,
     goal: ImagePath,
+    context: Annotated[
+        Path | None, typer.Option(help="A PNG or JPEG image of the new context (to hallucinate in).")
+    ] = None,
     cvae: CvaeRef = None,
+    frames: FramesRef = None,
     connectivity: ConnectivityRef = None,
     samples: Samples = None,
     weight: Weight = None,
@@ -196,18 +232,25 @@ def plan_command(
 ) -> None:
     """Plan from a start image to a goal image in the context shown by a context image: hallucinate, build
     the graph (both cached per context), add start and goal, search. Reads a `cvae` and a `connectivity`
-    model; writes `nodes`, `graph` and `plan` artifacts and a PNG strip of the plan beside the plan."""
+    model (or, with `--frames DATASET`, plans over that dataset's frames and needs no context image);
+    writes `nodes`, `graph` and `plan` artifacts and a PNG strip of the plan beside the plan."""
     session = Session.open(store, json_out, quiet)
-    cvae_info = session.resolve(cvae, "cvae")
-    model = session.resolve(connectivity, "connectivity", cvae_info.domain)
-    images = {
-        role: domain_image(p, role, cvae_info.domain)
-        for role, p in (("context", context), ("start", start), ("goal", goal))
-    }
+    if frames is not None:
+        data = session.resolve(frames, "dataset")
+        domain, model = data.domain, session.resolve(connectivity, "connectivity", data.domain)
+        models = Models(None, model, None, data)
+    else:
+        if context is None:
+            raise HtmError("--context is needed to hallucinate nodes; pass it, or plan over --frames DATASET")
+        cvae_info = session.resolve(cvae, "cvae")
+        domain, model = cvae_info.domain, session.resolve(connectivity, "connectivity", cvae_info.domain)
+        models = Models(cvae_info, model, None)
+    roles = [("start", start), ("goal", goal)] + ([("context", context)] if context is not None else [])
+    images = {role: domain_image(p, role, domain) for role, p in roles}
     dev = device(device_name)
     settings = planning_settings(
         preset,
-        cvae_info.domain,
+        domain,
         seed,
         n_samples=samples,
         weight=weight,
@@ -216,19 +259,9 @@ def plan_command(
         prune_slack=slack,
         precision=resolve_precision(precision, dev.type),
     )
-    from stages.plan import plan_stage, prepare_graph, strip_path, write_plan_gif
+    from stages.plan import graph_for_task, plan_stage, strip_path, write_plan_gif
 
-    nodes, graph = prepare_graph(
-        session.store,
-        cvae_info,
-        model,
-        images["context"],
-        settings.hallucinate,
-        settings.graph,
-        seed,
-        dev,
-        force,
-    )
+    nodes, graph = graph_for_task(session.store, models, images.get("context"), settings, dev, force)
     outcome = plan_stage(
         session.store,
         nodes.info,
@@ -255,6 +288,7 @@ def execute_command(
     cvae: CvaeRef = None,
     connectivity: ConnectivityRef = None,
     inverse: InverseRef = None,
+    frames: FramesRef = None,
     samples: Samples = None,
     weight: Weight = None,
     reject_implausible: RejectImplausible = None,
@@ -281,7 +315,7 @@ def execute_command(
     session = Session.open(store, json_out, quiet)
     dev = device(device_name)
     tasks = read_tasks(task)
-    models = resolve_models(session, cvae, connectivity, inverse, tasks[0].domain)
+    models = resolve_models(session, cvae, connectivity, inverse, tasks[0].domain, frames)
     settings = planning_settings(
         preset,
         tasks[0].domain,
@@ -307,10 +341,31 @@ def execute_command(
 
 
 def resolve_models(
-    session: Session, cvae: str | None, connectivity: str | None, inverse: str | None, domain: str
+    session: Session,
+    cvae: str | None,
+    connectivity: str | None,
+    inverse: str | None,
+    domain: str,
+    frames: str | None = None,
 ) -> Models:
-    return Models(
-        cvae=session.resolve(cvae, "cvae", domain),
-        connectivity=session.resolve(connectivity, "connectivity", domain),
-        inverse=session.resolve(inverse, "inverse", domain),
-    )
+    """The three models; a domain that plans over dataset frames (or `--frames`) takes no CVAE."""
+    model = session.resolve(connectivity, "connectivity", domain)
+    inverse_info = session.resolve(inverse, "inverse", domain)
+    if frames is None and not (domain_spec(domain).nodes_from_frames and cvae is None):
+        return Models(session.resolve(cvae, "cvae", domain), model, inverse_info)
+    return Models(None, model, inverse_info, frames_dataset(session, frames, model))
+
+
+def frames_dataset(session: Session, frames: str | None, connectivity: ArtifactInfo) -> ArtifactInfo:
+    """The dataset named by `--frames`, else the one the connectivity model was trained on."""
+    if frames is not None:
+        return session.resolve(frames, "dataset", connectivity.domain)
+    key = connectivity.inputs.get("dataset", {}).get("key", "")
+    found = session.store.find("dataset", key)
+    if found is None:
+        raise HtmError(
+            f"the dataset that {connectivity.id} was trained on is not in {session.store.root}; "
+            "pass --frames DATASET"
+        )
+    progress.log(f"using the frames of {found.id}, the connectivity model's dataset")
+    return found

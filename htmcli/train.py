@@ -21,6 +21,7 @@ from htmcli.options import (
 )
 from htmcli.session import Session, device
 from stages.config import CpcConfig, CvaeConfig, InverseConfig, field_help, preset_config
+from stages.domains import domain_spec
 
 
 def _help(cls: type, name: str) -> object:
@@ -84,7 +85,8 @@ def train_cpc_command(
     precision: PrecisionOpt = "auto",
 ) -> None:
     """Train the CPC connectivity model f(o, o') = exp(z'^T W z). Reads a `dataset` and a `cvae` (its
-    samples are extra negatives); writes a `connectivity` artifact."""
+    samples are extra negatives; none for a domain that plans over dataset frames); writes a
+    `connectivity` artifact."""
     if plausibility_quantile is not None and not 0.0 < plausibility_quantile < 1.0:
         raise HtmError(
             f"--plausibility-quantile must lie strictly between 0 and 1, got {plausibility_quantile}"
@@ -93,7 +95,8 @@ def train_cpc_command(
         raise HtmError(f"--plausibility-weight must be 0 or more, got {plausibility_weight}")
     session = Session.open(store, json_out, quiet)
     data = session.resolve(dataset, "dataset")
-    cvae_info = session.resolve(cvae, "cvae", data.domain)
+    frames_only = domain_spec(data.domain).nodes_from_frames and cvae is None
+    cvae_info = None if frames_only else session.resolve(cvae, "cvae", data.domain)
     config = preset_config(
         CpcConfig,
         preset,

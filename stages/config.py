@@ -123,7 +123,8 @@ class InverseConfig:
 @dataclass(frozen=True)
 class HallucinateConfig:
     n_samples: int = 300
-    """Images hallucinated from the CVAE for the new context (the nodes of the graph)."""
+    """Images hallucinated from the CVAE for the new context, or frames drawn from the dataset for a domain
+    with one environment (the nodes of the graph)."""
     oversample: float = 1.5
     """Draw this many times n_samples and keep those the CVAE re-encodes best (1 keeps every sample)."""
     precision: str = "auto"

@@ -8,6 +8,7 @@ import h5py
 import numpy as np
 import torch
 
+from artifacts.errors import HtmError
 from artifacts.h5io import write_array, write_images
 from artifacts.store import ArtifactInfo, Store
 from stages import progress
@@ -17,7 +18,7 @@ from stages.domains.base import SCORE_NAMES, Domain, DomainSpec, TaskLabels
 from stages.images import display_size, resize, save_png, save_video, strip
 from stages.models import load_inverse
 from stages.nets import InverseModel, to_tensor
-from stages.plan import Planner, VisualPlan, make_planner, prepare_graph
+from stages.plan import Planner, VisualPlan, graph_for_task, make_planner
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import Models, PlanningSettings, execute_spec
 from stages.tasks import Task, render_task, tasks_digest
@@ -189,6 +190,8 @@ def run_tasks(
     store: Store, tasks: list[Task], models: Models, settings: PlanningSettings, device: torch.device
 ) -> list[Episode]:
     """Each task: hallucinate and build its context's graph (cached artifacts), then follow the plan."""
+    if models.inverse is None:
+        raise HtmError("executing a plan needs an inverse model; pass --inverse")
     inverse = load_inverse(models.inverse, device)
     episodes = []
     domains: dict[str, Domain] = {}
@@ -196,16 +199,7 @@ def run_tasks(
         for task in tasks:
             domain = domains.setdefault(task.domain, make_domain(task.domain))
             context_image, _, _ = render_task(domain, task)
-            nodes, graph = prepare_graph(
-                store,
-                models.cvae,
-                models.connectivity,
-                context_image,
-                settings.hallucinate,
-                settings.graph,
-                settings.seed,
-                device,
-            )
+            nodes, graph = graph_for_task(store, models, context_image, settings, device)
             planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
             episode = run_episode(domain, task, planner, inverse, settings.execute, device)
             episodes.append(episode)

@@ -19,7 +19,7 @@ from stages.config import (
     PlanConfig,
     preset_config,
 )
-from stages.domains import domain_names
+from stages.domains import domain_names, domain_spec
 from stages.runner import StageOutcome
 from stages.specs import (
     Models,
@@ -74,6 +74,17 @@ class Pipeline:
             preset_config(EvaluateConfig, preset, domain, n_tasks=n_tasks).n_tasks,
         )
 
+    @property
+    def trains_cvae(self) -> bool:
+        """False for a domain that plans over its dataset's frames."""
+        return not domain_spec(self.domain).nodes_from_frames
+
+    def models(
+        self, dataset: ArtifactInfo, cvae: ArtifactInfo | None, cpc: ArtifactInfo, inverse: ArtifactInfo
+    ) -> Models:
+        frames = None if self.trains_cvae else dataset
+        return Models(cvae, cpc, inverse, frames)
+
 
 def cached_run(store: Store, pipeline: Pipeline) -> dict[str, StageOutcome] | None:
     """Every stage's artifact when all of them exist already (no network is loaded), else None."""
@@ -91,16 +102,18 @@ def cached_run(store: Store, pipeline: Pipeline) -> dict[str, StageOutcome] | No
         )
     ):
         return None
-    cvae = find("train-cvae", cvae_spec(dataset, pipeline.cvae, pipeline.seed).key, "cvae")
-    inverse = find("train-inverse", inverse_spec(dataset, pipeline.inverse, pipeline.seed).key, "inverse")
-    if cvae is None or inverse is None:
+    cvae = None
+    if pipeline.trains_cvae:
+        cvae = find("train-cvae", cvae_spec(dataset, pipeline.cvae, pipeline.seed).key, "cvae")
+        if cvae is None:
+            return None
+    if not find("train-inverse", inverse_spec(dataset, pipeline.inverse, pipeline.seed).key, "inverse"):
         return None
-    if not (
-        cpc := find("train-cpc", cpc_spec(dataset, cvae, pipeline.cpc, pipeline.seed).key, "connectivity")
-    ):
+    if not find("train-cpc", cpc_spec(dataset, cvae, pipeline.cpc, pipeline.seed).key, "connectivity"):
         return None
+    models = pipeline.models(dataset, cvae, found["train-cpc"], found["train-inverse"])
     digest = tasks_digest(held_out_tasks(pipeline.domain, pipeline.n_tasks))
-    spec = evaluate_spec(pipeline.domain, digest, Models(cvae, cpc, inverse), pipeline.settings)
+    spec = evaluate_spec(pipeline.domain, digest, models, pipeline.settings)
     if not find("evaluate", spec.key, "evaluation"):
         return None
     return {name: StageOutcome(info, cached=True, resumed=False, seconds=0.0) for name, info in found.items()}
@@ -122,10 +135,14 @@ def run_pipeline(
     p = pipeline
     out: dict[str, StageOutcome] = {"collect": collect(store, p.domain, p.collect, p.seed, force, workers)}
     dataset = out["collect"].info
-    out["train-cvae"] = train_cvae(store, dataset, p.cvae, p.seed, device, force)
-    out["train-cpc"] = train_cpc(store, dataset, out["train-cvae"].info, p.cpc, p.seed, device, force)
+    cvae = None
+    if p.trains_cvae:
+        out["train-cvae"] = train_cvae(store, dataset, p.cvae, p.seed, device, force)
+        cvae = out["train-cvae"].info
+    out["train-cpc"] = train_cpc(store, dataset, cvae, p.cpc, p.seed, device, force)
     out["train-inverse"] = train_inverse(store, dataset, p.inverse, p.seed, device, force)
-    models = Models(out["train-cvae"].info, out["train-cpc"].info, out["train-inverse"].info)
+    models = p.models(dataset, cvae, out["train-cpc"].info, out["train-inverse"].info)
     tasks = held_out_tasks(p.domain, p.n_tasks)
     out["evaluate"] = evaluate(store, tasks, models, p.settings, device, force)
-    return {name: out[name] for name in ("collect", "train-cvae", "train-cpc", "train-inverse", "evaluate")}
+    order = ("collect", "train-cvae", "train-cpc", "train-inverse", "evaluate")
+    return {name: out[name] for name in order if name in out}

@@ -11,18 +11,21 @@ import numpy as np
 import torch
 from scipy.special import logsumexp
 
+from artifacts.errors import HtmError
 from artifacts.h5io import write_array, write_images
 from artifacts.keys import array_digest
 from artifacts.store import ArtifactInfo, Store
 from stages.build_graph import build_graph, embed, read_nodes
 from stages.config import GraphConfig, HallucinateConfig, PlanConfig, as_params
 from stages.domains import domain_spec
+from stages.frame_nodes import frame_nodes
 from stages.hallucinate import hallucinate
 from stages.images import display_size, resize, save_gif, save_png, strip
 from stages.models import load_connectivity
 from stages.nets import Connectivity
 from stages.planning import shortest_path
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
+from stages.specs import Models, PlanningSettings
 
 VERSION = 1
 
@@ -117,6 +120,55 @@ def prepare_graph(
     nodes = hallucinate(store, cvae_info, context_image, hallucinate_config, seed, device, force)
     graph = build_graph(store, nodes.info, connectivity_info, graph_config, device, force)
     return nodes, graph
+
+
+def prepare_frame_graph(
+    store: Store,
+    dataset: ArtifactInfo,
+    connectivity_info: ArtifactInfo,
+    count: int,
+    graph_config: GraphConfig,
+    seed: int,
+    device: torch.device,
+    force: bool = False,
+) -> tuple[StageOutcome, StageOutcome]:
+    """The nodes (``count`` dataset frames) and graph artifacts of a domain with one environment."""
+    size = int(connectivity_info.params["image_size"])
+    nodes = frame_nodes(store, dataset, count, seed, size, force)
+    graph = build_graph(store, nodes.info, connectivity_info, graph_config, device, force)
+    return nodes, graph
+
+
+def graph_for_task(
+    store: Store,
+    models: Models,
+    context_image: np.ndarray | None,
+    settings: PlanningSettings,
+    device: torch.device,
+    force: bool = False,
+) -> tuple[StageOutcome, StageOutcome]:
+    """Nodes and graph for planning: hallucinations of the context by the models' CVAE, or (without one)
+    frames of the models' dataset."""
+    if models.cvae is None:
+        if models.frames is None:
+            raise HtmError("planning without a CVAE needs dataset frames as nodes; pass --frames DATASET")
+        count = settings.hallucinate.n_samples
+        return prepare_frame_graph(
+            store, models.frames, models.connectivity, count, settings.graph, settings.seed, device, force
+        )
+    if context_image is None:
+        raise HtmError("hallucinating nodes needs a context image; pass --context")
+    return prepare_graph(
+        store,
+        models.cvae,
+        models.connectivity,
+        context_image,
+        settings.hallucinate,
+        settings.graph,
+        settings.seed,
+        device,
+        force,
+    )
 
 
 def make_planner(

@@ -33,12 +33,19 @@ EVALUATE_VERSION = 3
 
 @dataclass(frozen=True)
 class Models:
-    cvae: ArtifactInfo
+    cvae: ArtifactInfo | None
+    """None for a domain whose graphs are built from dataset frames (then `frames` names the dataset)."""
     connectivity: ArtifactInfo
-    inverse: ArtifactInfo
+    inverse: ArtifactInfo | None
+    """None where only planning is asked for."""
+    frames: ArtifactInfo | None = None
 
     def as_inputs(self) -> dict[str, ArtifactInfo]:
-        return {"cvae": self.cvae, "connectivity": self.connectivity, "inverse": self.inverse}
+        nodes = {"cvae": self.cvae} if self.cvae is not None else {}
+        if self.frames is not None:
+            nodes["frames"] = self.frames
+        inverse = {"inverse": self.inverse} if self.inverse is not None else {}
+        return {**nodes, "connectivity": self.connectivity, **inverse}
 
 
 @dataclass(frozen=True)
@@ -69,9 +76,9 @@ def cvae_spec(dataset: ArtifactInfo, config: CvaeConfig, seed: int) -> StageSpec
     return StageSpec("train-cvae", "cvae", CVAE_VERSION, params, {"dataset": dataset}, dataset.domain)
 
 
-def cpc_spec(dataset: ArtifactInfo, cvae: ArtifactInfo, config: CpcConfig, seed: int) -> StageSpec:
+def cpc_spec(dataset: ArtifactInfo, cvae: ArtifactInfo | None, config: CpcConfig, seed: int) -> StageSpec:
     params = {**as_params(config), "seed": seed}
-    inputs = {"dataset": dataset, "cvae": cvae}
+    inputs = {"dataset": dataset} if cvae is None else {"dataset": dataset, "cvae": cvae}
     return StageSpec("train-cpc", "connectivity", CPC_VERSION, params, inputs, dataset.domain)
 
 

@@ -195,10 +195,19 @@ def set_plausibility_floor(
     return {"plausibility_floor": round(float(floor), 4), "plausible_samples": round(float(passing), 4)}
 
 
+def check_without_cvae(config: CpcConfig) -> None:
+    """Without a CVAE there is nothing to hallucinate negatives or train the plausibility head from."""
+    if config.hallucinated_negatives or config.plausibility_weight > 0:
+        raise HtmError(
+            "without a CVAE the connectivity model takes neither hallucinated negatives nor a plausibility "
+            "head; pass --hallucinated-negatives 0 --plausibility-weight 0, or give a --cvae"
+        )
+
+
 def train_cpc(
     store: Store,
     dataset: ArtifactInfo,
-    cvae_info: ArtifactInfo,
+    cvae_info: ArtifactInfo | None,
     config: CpcConfig,
     seed: int,
     device: torch.device,
@@ -209,19 +218,21 @@ def train_cpc(
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size)
-        cvae = prepare(load_cvae(cvae_info, device), config.precision)
-        if cvae.hparams["image_size"] != config.image_size:
+        cvae = None if cvae_info is None else prepare(load_cvae(cvae_info, device), config.precision)
+        if cvae is None:
+            check_without_cvae(config)
+        elif cvae.hparams["image_size"] != config.image_size:
             raise HtmError(
                 f"the CVAE works at {cvae.hparams['image_size']} px but --image-size is {config.image_size}; "
                 "train both at the same size"
             )
         torch.manual_seed(seed)
         model = Connectivity(config.image_size, config.z_dim, config.channels).to(device)
-        if config.init_from_cvae and tuple(cvae.hparams["channels"]) == config.channels:
+        if cvae is not None and config.init_from_cvae and tuple(cvae.hparams["channels"]) == config.channels:
             model.init_encoder_from(cvae)
         prepare(model, config.precision)
         banks = None
-        if config.hallucinated_negatives or config.plausibility_weight > 0:
+        if cvae is not None and (config.hallucinated_negatives or config.plausibility_weight > 0):
             with autocast(config.precision, device):
                 banks = make_banks(cvae, frames, config, seed, device)
         negatives = banks.samples if banks is not None and config.hallucinated_negatives else None

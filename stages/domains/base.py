@@ -54,6 +54,9 @@ class DomainSpec:
     tight_threshold: float | None = None
     """If set, episodes run on until this distance (or the step limit), and the evaluation also reports
     `success_rate_tight`, the fraction that ended within it."""
+    nodes_from_frames: bool = False
+    """The domain has one environment: planning graphs are built from dataset frames, and no CVAE is
+    trained (`htm run` skips it)."""
     presets: Mapping[str, Mapping[type, Mapping[str, Any]]] = field(default_factory=dict)
     """Per preset and config class, the values that replace the shared preset values for this domain."""
 

@@ -9,7 +9,15 @@ import numpy as np
 
 from stages.domains.arm import geometry
 from stages.domains.arm.feasibility import score_plan
-from stages.domains.arm.scene import BLOCK_GROUP, BLOCK_HALF, HAND_QUAT, HAND_Z, HOME, build_model
+from stages.domains.arm.scene import (
+    BLOCK_GROUP,
+    BLOCK_HALF,
+    HAND_QUAT,
+    HAND_Z,
+    HOME,
+    ROBOT_GROUPS,
+    build_model,
+)
 from stages.domains.arm.spec import SPEC
 from stages.domains.base import PlanScores, TaskLabels
 from stages.domains.json_fields import read_pair
@@ -62,7 +70,8 @@ class ArmDomain:
         self._with_block.geomgroup[BLOCK_GROUP] = 1
         self._without_block = mujoco.MjvOption()
         self._without_block.sitegroup[:] = 0
-        self._without_block.geomgroup[BLOCK_GROUP] = 0
+        for group in (BLOCK_GROUP, *ROBOT_GROUPS):
+            self._without_block.geomgroup[group] = 0
         self._renderer: mujoco.Renderer | None = None
         self._mocap_xy = HOME[:2].copy()
         self.reset(np.zeros(0, np.float32), np.array([0.0, 0.45, 0.2, 0.75], np.float32))
@@ -163,7 +172,7 @@ class ArmDomain:
         return None
 
     def task_labels(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> TaskLabels:
-        return {"start_held": is_held(start), "blocked": self.is_blocked(context, start, goal)}
+        return {"start_held": is_held(start)}
 
     def context_warnings(self, context: np.ndarray) -> list[str]:
         return []
@@ -174,7 +183,7 @@ class ArmDomain:
     def is_blocked(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> bool:
         """The start and goal blocks on opposite sides of the wall, with the straight line through it."""
         a, b = np.asarray(start, np.float64)[2:4], np.asarray(goal, np.float64)[2:4]
-        return (
+        return bool(
             geometry.wall_side(a) != geometry.wall_side(b)
             and float(np.hypot(*(a - b))) >= TASK_MIN_DISTANCE
             and geometry.segment_hits_box(a, b, geometry.WALL_CENTRE, geometry.BLOCK_KEEP_OUT_HALF)
@@ -230,6 +239,7 @@ class ArmDomain:
         return self._render(self._with_block)
 
     def render_context(self) -> np.ndarray:
+        """The table and the wall alone, the same whatever the state (the environment never changes)."""
         return self._render(self._without_block)
 
     def _render(self, option: mujoco.MjvOption) -> np.ndarray:

@@ -40,6 +40,8 @@ ROBOT_RGB = (0.35, 0.35, 0.4)
 GRIPPER_BODIES = ("right_hand", "hand", "rightclaw", "leftclaw", "rightpad", "leftpad")
 BLOCK_GROUP = 3
 """Geom group of the block: the context image is rendered with it switched off."""
+ROBOT_GROUPS = (1, 4)
+"""Geom groups of the robot's visual and collision geoms, also off in the context image."""
 
 # Collision bits: table and block share bit 2; the wall has bits 1 and 2, so it stops the block and the
 # gripper's claws and pads (bit 1) while the gripper passes over the block and the table.

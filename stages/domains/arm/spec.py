@@ -1,8 +1,19 @@
-"""Arm facts and defaults: one environment, hand moves of 3 cm per unit action, 300 steps per task."""
+"""Arm facts and defaults: one environment (graphs over dataset frames, no CVAE), hand moves of 3 cm per
+unit action, 300 steps per task, 14 test tasks."""
 
 from __future__ import annotations
 
+from typing import Any
+
+from stages.config import CollectConfig, CpcConfig, EvaluateConfig, GraphConfig
 from stages.domains.base import DomainSpec
+
+_REAL_FRAMES_ONLY: dict[str, Any] = {
+    "hallucinated_negatives": 0,
+    "plausibility_weight": 0.0,
+    "init_from_cvae": False,
+}
+"""There is no CVAE: the energy model learns from real frames alone and has no plausibility head."""
 
 SPEC = DomainSpec(
     name="arm",
@@ -14,4 +25,24 @@ SPEC = DomainSpec(
     success_threshold=0.06,
     max_steps=300,
     replan_every=100,
+    nodes_from_frames=True,
+    presets={
+        "tiny": {
+            CollectConfig: {"n_contexts": 1, "n_trajectories": 12, "trajectory_length": 10},
+            CpcConfig: _REAL_FRAMES_ONLY,
+            GraphConfig: {"reject_implausible": False},
+        },
+        "quick": {
+            CollectConfig: {"n_contexts": 1, "n_trajectories": 200, "trajectory_length": 50},
+            CpcConfig: _REAL_FRAMES_ONLY,
+            GraphConfig: {"reject_implausible": False},
+            EvaluateConfig: {"n_tasks": 14},
+        },
+        "paper": {
+            CollectConfig: {"n_contexts": 1, "n_trajectories": 1000, "trajectory_length": 50},
+            CpcConfig: _REAL_FRAMES_ONLY,
+            GraphConfig: {"reject_implausible": False},
+            EvaluateConfig: {"n_tasks": 14},
+        },
+    },
 )

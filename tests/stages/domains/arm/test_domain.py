@@ -156,7 +156,8 @@ def test_tasks_put_the_goal_block_across_the_wall(arm: ArmDomain) -> None:
     rng = np.random.default_rng(5)
     for index in range(14):
         _, start, goal = arm.sample_test_task(rng, index)
-        assert arm.task_labels(NO_CONTEXT, start, goal) == {"start_held": index % 2 == 1, "blocked": True}
+        assert arm.task_labels(NO_CONTEXT, start, goal) == {"start_held": index % 2 == 1}
+        assert arm.is_blocked(NO_CONTEXT, start, goal)
         assert is_held(start) == (index % 2 == 1) and is_held(goal)
         assert arm.validate_state(NO_CONTEXT, start) is None
         assert arm.validate_state(NO_CONTEXT, goal) is None
