@@ -1,0 +1,62 @@
+"""Per-task figures of an arm evaluation: is the first plan feasible, does it take the block around the
+wall, did the execution reach the goal, and how far from it did the block end.
+
+Feasibility is judged from the plan's images alone (`stages.domains.arm.feasibility.check_plan`); a strip
+of every infeasible plan is written beside the evaluation as `<id>-infeasible-<task>.png`, and every
+failed execution's plan strip and video already lie there (`<id>-<task>-plan.png`, `<id>-<task>.mp4`).
+
+    python benchmarks/arm_plans.py EVALUATION.h5
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import h5py
+
+from stages.domains.arm.feasibility import check_plan
+from stages.images import display_size, save_png, strip
+
+
+def report(path: Path) -> list[str]:
+    lines = [
+        "| task | start | plan length | feasible | around the wall | success | final distance (m) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    feasible = around = success = 0
+    with h5py.File(path, "r") as f:
+        groups = sorted(name for name in f if name.startswith("task-"))
+        for name in groups:
+            group = f[name]
+            plan = group["plan"][()]
+            check = check_plan(plan)
+            if not check.feasible:
+                target = path.with_name(f"{path.stem}-infeasible-{name[5:]}.png")
+                save_png(target, strip(display_size(plan, 64)))
+            held = "held" if bool(group.attrs["start_held"]) else "free"
+            reached = bool(group.attrs["success"])
+            feasible, around, success = feasible + check.feasible, around + check.around, success + reached
+            lines.append(
+                f"| {name[5:]} | {held} | {len(plan)} | {_yes(check.feasible)} | {_yes(check.around)} | "
+                f"{_yes(reached)} | {float(group.attrs['final_distance']):.3f} |"
+            )
+            if check.problems:
+                lines.append(f"|  |  |  | {'; '.join(check.problems[:2])} |  |  |  |")
+    n = len(groups)
+    lines.append(f"\nfeasible {feasible}/{n}, around the wall {around}/{n}, success {success}/{n}")
+    return lines
+
+
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "no"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("evaluation", type=Path, help="an arm evaluation artifact (.h5)")
+    print("\n".join(report(parser.parse_args().evaluation)))
+
+
+if __name__ == "__main__":
+    main()
