@@ -3,7 +3,9 @@
 Each image is located by colour: the green block and the blue gripper are found as pixel centroids and
 mapped back to the table through the camera (which is orthographic, so the map is affine at a given height).
 A plan is feasible when, between every pair of consecutive images, neither the hand nor the block goes
-through the wall, the block moves only while held, and a held block is never let go.
+through the wall, the block moves only while held, and a held block is never let go. The block counts as
+held from the first image that shows it at the hand until one shows the two clearly apart, so that the
+few centimetres of error in locating them cannot make a held block look let go.
 """
 
 from __future__ import annotations
@@ -18,24 +20,44 @@ from stages.domains.base import PlanScores
 
 HAND_MARK_Z = 0.095
 """Height that the centroid of the gripper's blue pixels (pads, claws and hand) is mapped back to."""
-HELD_TOLERANCE = 0.05
-"""Block and hand seen within this distance of each other count as the block held."""
-MOVE_TOLERANCE = 0.04
-"""A block seen to shift by more than this has moved."""
+HELD_TOLERANCE = (0.045, 0.75)
+"""Block and hand seen within 4.5 cm plus 0.75 pixel of each other count as the block held."""
+APART = (0.07, 1.5)
+"""Block and hand seen more than 7 cm plus 1.5 pixels from each other are clearly apart."""
+MOVE_TOLERANCE = (0.035, 0.75)
+"""A block seen to shift by more than 3.5 cm plus 0.75 pixel has moved."""
+
+
+def tolerance(rule: tuple[float, float], size: int) -> float:
+    """Metres of a (metres, pixels) tolerance in a ``size`` x ``size`` image (coarser images locate worse)."""
+    metres, pixels = rule
+    return metres + pixels * CAMERA_VIEW_HEIGHT / size
 
 
 @dataclass(frozen=True)
 class Sighting:
-    """Where one image shows the block and the hand on the table plane (None when not seen)."""
+    """Where one image (``size`` pixels wide) shows the block and the hand on the table plane (None when
+    not seen)."""
 
     block: np.ndarray | None
     hand: np.ndarray | None
+    size: int = 64
+
+    @property
+    def gap(self) -> float:
+        """Seen distance between block and hand (inf when either is not seen)."""
+        if self.block is None or self.hand is None:
+            return float("inf")
+        return float(np.hypot(*(self.block - self.hand)))
 
     @property
     def held(self) -> bool:
-        if self.block is None or self.hand is None:
-            return False
-        return float(np.hypot(*(self.block - self.hand))) < HELD_TOLERANCE
+        return self.gap < tolerance(HELD_TOLERANCE, self.size)
+
+    @property
+    def apart(self) -> bool:
+        """Block and hand clearly apart: a held block seen like this has been let go."""
+        return self.gap > tolerance(APART, self.size)
 
 
 @dataclass
@@ -94,7 +116,7 @@ def locate(image: np.ndarray) -> Sighting:
     block_px, hand_px = _centroid(green_mask(image)), _centroid(blue_mask(image))
     block = None if block_px is None else pixel_to_table(block_px, size, BLOCK_HALF)
     hand = None if hand_px is None else pixel_to_table(hand_px, size, HAND_MARK_Z)
-    return Sighting(block, hand)
+    return Sighting(block, hand, size)
 
 
 def check_plan(images: np.ndarray) -> PlanCheck:
@@ -111,8 +133,10 @@ def check_plan(images: np.ndarray) -> PlanCheck:
     ]
     if not problems:
         seen = [index for index, sighting in enumerate(sightings) if _complete(sighting)]
+        held = sightings[0].held
         for a, b in zip(seen, seen[1:], strict=False):
-            problems += _transition_problems(a, b, sightings[a], sightings[b])
+            problems += _transition_problems(f"images {a}-{b}", sightings[a], sightings[b], held)
+            held = (held and not sightings[b].apart) or sightings[b].held
     feasible = not problems
     first, last = sightings[0].block, sightings[-1].block
     around = (
@@ -128,19 +152,20 @@ def _complete(sighting: Sighting) -> bool:
     return sighting.block is not None and sighting.hand is not None
 
 
-def _transition_problems(a: int, b: int, before: Sighting, after: Sighting) -> list[str]:
+def _transition_problems(where: str, before: Sighting, after: Sighting, held: bool) -> list[str]:
+    """What is impossible between two seen images; ``held``: whether the block is in the hand at ``before``
+    (grasped when seen held, and in the hand until seen clearly apart from it)."""
     assert before.block is not None and before.hand is not None
     assert after.block is not None and after.hand is not None
-    where = f"images {a}-{b}"
     problems = []
     if geometry.through_wall(before.hand, after.hand):
         problems.append(f"{where}: the hand passes through the wall")
     if geometry.through_wall(before.block, after.block):
         problems.append(f"{where}: the block passes through the wall")
-    moved = float(np.hypot(*(after.block - before.block))) > MOVE_TOLERANCE
-    if moved and not before.held:
+    moved = float(np.hypot(*(after.block - before.block))) > tolerance(MOVE_TOLERANCE, before.size)
+    if moved and not held:
         problems.append(f"{where}: the block moves without being held")
-    if before.held and not after.held:
+    if held and after.apart:
         problems.append(f"{where}: the block is let go")
     return problems
 
@@ -155,5 +180,6 @@ def score_plan(plan: np.ndarray, goal_image: np.ndarray) -> PlanScores:
     violating = {problem.split(":")[0] for problem in check.problems if problem.startswith("images")}
     feasibility = 1.0 if check.feasible else max(0.0, 1.0 - max(len(violating), 1) / max(seen - 1, 1))
     goal, last = locate(goal_image).block, sightings[-1].block
-    reaches = goal is not None and last is not None and float(np.hypot(*(goal - last))) < MOVE_TOLERANCE
+    close = tolerance(MOVE_TOLERANCE, len(goal_image))
+    reaches = goal is not None and last is not None and float(np.hypot(*(goal - last))) < close
     return PlanScores(seen / len(sightings), feasibility, float(check.feasible and reaches))
