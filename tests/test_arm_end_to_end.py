@@ -84,3 +84,32 @@ def test_planning_without_context_or_frames_and_both_sources_are_one_line_errors
     assert_one_line_error(both, "either --nodes or --frames")
     too_many = htm("build-graph", "--frames", dataset, "--count", "100000", store=store)
     assert_one_line_error(too_many, "--count must lie between 2 and the dataset's 132 frames")
+
+
+def test_the_test_split_has_fourteen_tasks_across_the_wall_half_starting_free() -> None:
+    from stages.domains import make_domain
+    from stages.domains.arm.domain import is_held
+    from stages.tasks import held_out_tasks
+
+    tasks = held_out_tasks("arm", 14)
+    arm = make_domain("arm")
+    assert all(arm.is_blocked(t.context, t.start, t.goal) for t in tasks)  # type: ignore[attr-defined]
+    assert sum(not is_held(t.start) for t in tasks) == 7 and all(is_held(t.goal) for t in tasks)
+    arm.close()
+
+
+@pytest.mark.parametrize(
+    ("start", "fragment"),
+    [
+        ({"hand_xy": [0.0, 0.6], "block_xy": [0.2, 0.4]}, "too close to the wall"),
+        ({"hand_xy": [0.2, 0.4], "block_xy": [-0.1, 0.61]}, "overlaps the wall"),
+        ({"hand_xy": [0.2, 0.4]}, "missing key 'block_xy'"),
+        ({"hand_xy": [0.9, 0.4], "block_xy": [0.2, 0.4]}, "outside the reachable area"),
+    ],
+)
+def test_bad_arm_task_files_are_one_line_errors(tmp_path: Path, start: dict, fragment: str) -> None:
+    goal = {"hand_xy": [0, 0.8], "block_xy": [0, 0.8]}
+    task = {"domain": "arm", "context": {}, "start": start, "goal": goal}
+    path = tmp_path / "task.json"
+    path.write_text(json.dumps(task))
+    assert_one_line_error(htm("execute", "--task", str(path), store=tmp_path / "store"), fragment)
