@@ -110,13 +110,10 @@ class ArmDomain:
             if not self.is_blocked(np.zeros(0), self._held(start_block), self._held(goal_block)):
                 continue
             if held:
-                if geometry.hand_blocked(start_block):
-                    continue
                 start = self._held(start_block)
             else:
                 start = np.concatenate([self._free_hand(rng, away_from=start_block), start_block])
-            if not geometry.hand_blocked(goal_block):
-                return np.zeros(0, np.float32), start.astype(np.float32), self._held(goal_block)
+            return np.zeros(0, np.float32), start.astype(np.float32), self._held(goal_block)
         raise RuntimeError(f"no task found in {MAX_TRIES} tries")
 
     def _held(self, xy: np.ndarray) -> np.ndarray:
@@ -131,9 +128,10 @@ class ArmDomain:
         raise RuntimeError("no free hand position found")
 
     def _free_block(self, rng: np.random.Generator) -> np.ndarray:
+        """A block position the hand can stand over, so that it can always be grasped."""
         for _ in range(MAX_TRIES):
             block = rng.uniform(geometry.WORKSPACE_LOW, geometry.WORKSPACE_HIGH)
-            if not geometry.block_blocked(block):
+            if not geometry.hand_blocked(block):
                 return block
         raise RuntimeError("no free block position found")
 
