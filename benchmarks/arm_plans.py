@@ -5,7 +5,9 @@ Feasibility is judged from the plan's images alone (`stages.domains.arm.feasibil
 of every infeasible plan is written beside the evaluation as `<id>-infeasible-<task>.png`, and every
 failed execution's plan strip and video already lie there (`<id>-<task>-plan.png`, `<id>-<task>.mp4`).
 
-    python benchmarks/arm_plans.py EVALUATION.h5
+    python benchmarks/arm_plans.py EVALUATION.h5 [--dataset DATASET.h5]
+
+With `--dataset`, it also counts the dataset's frames with the block held and free.
 """
 
 from __future__ import annotations
@@ -14,7 +16,9 @@ import argparse
 from pathlib import Path
 
 import h5py
+import numpy as np
 
+from stages.domains.arm.domain import is_held
 from stages.domains.arm.feasibility import check_plan
 from stages.images import display_size, save_png, strip
 
@@ -48,6 +52,13 @@ def report(path: Path) -> list[str]:
     return lines
 
 
+def frame_counts(path: Path) -> str:
+    with h5py.File(path, "r") as f:
+        states = f["states"][()].reshape(-1, 4)
+    held = int(np.sum([is_held(state) for state in states]))
+    return f"dataset: {len(states)} frames, {held} with the block held, {len(states) - held} free"
+
+
 def _yes(flag: bool) -> str:
     return "yes" if flag else "no"
 
@@ -55,7 +66,11 @@ def _yes(flag: bool) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("evaluation", type=Path, help="an arm evaluation artifact (.h5)")
-    print("\n".join(report(parser.parse_args().evaluation)))
+    parser.add_argument("--dataset", type=Path, help="an arm dataset artifact (.h5)")
+    args = parser.parse_args()
+    print("\n".join(report(args.evaluation)))
+    if args.dataset is not None:
+        print(frame_counts(args.dataset))
 
 
 if __name__ == "__main__":
