@@ -66,6 +66,7 @@ class PlanCheck:
     around: bool
     """The block ends on the other side of the wall from where it started without passing through it."""
     problems: list[str] = field(default_factory=list)
+    sightings: list[Sighting] = field(default_factory=list)
 
 
 def _channels(image: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -145,7 +146,7 @@ def check_plan(images: np.ndarray) -> PlanCheck:
         and last is not None
         and geometry.wall_side(first) != geometry.wall_side(last)
     )
-    return PlanCheck(feasible, around, problems)
+    return PlanCheck(feasible, around, problems, sightings)
 
 
 def _complete(sighting: Sighting) -> bool:
@@ -175,7 +176,7 @@ def score_plan(plan: np.ndarray, goal_image: np.ndarray) -> PlanScores:
     between seen images without a violation (1.0 exactly when the plan is feasible). Completeness: 1.0 when
     the plan is feasible and its last image shows the block where the goal image does."""
     check = check_plan(plan)
-    sightings = [locate(image) for image in plan]
+    sightings = check.sightings
     seen = sum(_complete(s) for s in sightings)
     violating = {problem.split(":")[0] for problem in check.problems if problem.startswith("images")}
     feasibility = 1.0 if check.feasible else max(0.0, 1.0 - max(len(violating), 1) / max(seen - 1, 1))
