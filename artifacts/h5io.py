@@ -23,8 +23,9 @@ CHUNK_BYTES = 1 << 20
 
 
 def storage_options(data: np.ndarray, chunks: tuple[int, ...] | None = None, compress: bool = False) -> dict:
-    """create_dataset keywords: chunked with checksums (and compressed when asked), where HDF5 allows it."""
-    if data.ndim == 0 or data.size == 0:
+    """create_dataset keywords: chunked with checksums (and compressed when asked), where HDF5 allows it
+    (not for scalars, empty arrays or variable-length strings)."""
+    if data.ndim == 0 or data.size == 0 or data.dtype.kind == "O":
         return {}
     options: dict[str, Any] = {"chunks": chunks or _row_chunks(data), "fletcher32": True}
     if compress:

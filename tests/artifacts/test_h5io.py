@@ -42,3 +42,12 @@ def test_network_weights_round_trip_with_checksums(tmp_path: Path) -> None:
         hparams, state = read_module(f["model"])
     assert hparams == {"width": 4}
     assert all(torch.equal(state[k], v) for k, v in module.state_dict().items())
+
+
+def test_variable_length_strings_are_stored_without_filters(tmp_path: Path) -> None:
+    labels = np.array(["easy", "hard"]).astype(h5py.string_dtype())
+    with h5py.File(tmp_path / "a.h5", "w") as f:
+        write_array(f, "labels", labels)
+    with h5py.File(tmp_path / "a.h5", "r") as f:
+        assert [x.decode() for x in f["labels"][()]] == ["easy", "hard"]
+        assert not f["labels"].fletcher32
