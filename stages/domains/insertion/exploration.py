@@ -1,0 +1,73 @@
+"""How training trajectories explore: where they start and which random actions they take.
+
+Uniform starts with independent uniform actions (almost) never carry a shape through the opening: it
+jitters in place and is rarely lined up with it. The exploration used for data starts half of the
+trajectories in front of the opening with the shape's narrow side across it and pushes those towards the
+far side with random strength (the other half start anywhere, with uniform actions);
+`benchmarks/insertion_exploration.py` measures what each part changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from stages.domains.insertion.geometry import CELL, TABLE_HALF, WALL_HALF_THICKNESS, on_table, overlaps_wall
+from stages.domains.insertion.shapes import MAX_WIDTH_CELLS, centred
+
+MAX_TRIES = 10_000
+
+
+@dataclass(frozen=True)
+class Exploration:
+    hold_mean: float = 1.0
+    """Mean number of steps an action is kept (geometric); 1 draws a new action every step."""
+    aligned_starts: float = 0.5
+    """Share of trajectories that start lined up in front of the opening."""
+    aligned_yaw_noise: float = 0.05
+    """Standard deviation (rad) of the yaw of aligned starts around the passing orientation."""
+    aligned_push: bool = True
+    """Aligned trajectories push towards the far side (random strength) and turn a third as hard."""
+
+
+UNIFORM = Exploration(aligned_starts=0.0)
+DEFAULT = Exploration()
+
+
+def passing_yaw(cells: np.ndarray) -> float:
+    """A yaw (0 or pi/2) at which the shape's extent along the wall is at most MAX_WIDTH_CELLS."""
+    span = centred(cells).max(axis=0) - centred(cells).min(axis=0) + 1
+    return 0.0 if span[1] <= MAX_WIDTH_CELLS else np.pi / 2
+
+
+def aligned_start(cells: np.ndarray, yaw_noise: float, rng: np.random.Generator) -> np.ndarray | None:
+    """A pose in front of the opening on a random side, turned to pass; None when it would not fit."""
+    yaw = passing_yaw(cells) + np.pi * rng.integers(2) + rng.normal(0.0, yaw_noise)
+    half_length = float(np.abs(centred(cells) @ [np.cos(yaw), -np.sin(yaw)]).max() + 0.5) * CELL
+    side = 1 if rng.random() < 0.5 else -1
+    room = TABLE_HALF - WALL_HALF_THICKNESS - 2 * half_length
+    gap = rng.uniform(0.0, max(room, 0.0))
+    pose = np.array([side * (WALL_HALF_THICKNESS + half_length + gap), rng.normal(0, CELL / 2), yaw])
+    if on_table(cells, pose) and not overlaps_wall(cells, pose):
+        return pose.astype(np.float32)
+    return None
+
+
+def actions(n: int, bound: float, dim: int, hold_mean: float, rng: np.random.Generator) -> np.ndarray:
+    """`n` uniform random actions, each kept for a geometric number of steps of mean `hold_mean`."""
+    out = np.empty((n, dim), np.float32)
+    current = rng.uniform(-bound, bound, size=dim)
+    for t in range(n):
+        if t == 0 or rng.random() < 1.0 / hold_mean:
+            current = rng.uniform(-bound, bound, size=dim)
+        out[t] = current
+    return out
+
+
+def towards_far_side(actions: np.ndarray, start_x: float, bound: float, rng: np.random.Generator) -> np.ndarray:
+    """Random actions whose x-force points away from the start's side of the wall, with weaker torques."""
+    out = actions.copy()
+    out[:, 0] = -np.sign(start_x) * rng.uniform(0.0, bound, size=len(out))
+    out[:, 2:] /= 3.0
+    return out
