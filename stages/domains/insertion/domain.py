@@ -148,17 +148,19 @@ class InsertionDomain:
         if rng.random() < policy.aligned_starts:
             cells = decode_shape(context)
             for _ in range(100):
-                pose = exploration.aligned_start(cells, policy.aligned_yaw_noise, rng)
+                pose = exploration.aligned_start(cells, policy.aligned_yaw_noise, policy.aligned_y_noise, rng)
                 if pose is not None:
                     if policy.aligned_push:
-                        actions = exploration.towards_far_side(actions, float(pose[0]), self.action_bound, rng)
+                        actions = exploration.towards_far_side(
+                            actions, float(pose[0]), self.action_bound, rng
+                        )
                     return pose, actions
         return self.sample_state(context, rng), actions
 
     def sample_task(
         self, rng: np.random.Generator, blocked: bool, n_cells: int | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """A test shape (3, 6 or 11 cells) with start and goal on opposite sides (`blocked`: hard) or the same."""
+        """A test shape (3, 6 or 11 cells), start and goal on opposite sides (`blocked`: hard) or the same."""
         n = int(rng.choice(TEST_CELL_COUNTS)) if n_cells is None else n_cells
         context = self.sample_test_context(n, rng)
         cells = decode_shape(context)
@@ -209,7 +211,7 @@ class InsertionDomain:
         return self.scene.render()
 
     def render_context(self) -> np.ndarray:
-        """The shape at a random pose drawn from a seed of the shape and the current pose; the scene is kept."""
+        """The shape at a random pose, seeded by the shape and the current pose; the scene is kept."""
         rng = np.random.default_rng(_seed_of(self._context, self._state))
         here = self._state.copy()
         self.scene.set_pose(self.sample_state(self._context, rng))
@@ -245,4 +247,3 @@ class InsertionDomain:
 
     def close(self) -> None:
         self.scene.close()
-

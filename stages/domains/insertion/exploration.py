@@ -13,7 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stages.domains.insertion.geometry import CELL, TABLE_HALF, WALL_HALF_THICKNESS, on_table, overlaps_wall
+from stages.domains.insertion.geometry import (
+    TABLE_HALF,
+    WALL_HALF_THICKNESS,
+    cell_corners,
+    on_table,
+    overlaps_wall,
+)
 from stages.domains.insertion.shapes import MAX_WIDTH_CELLS, centred
 
 MAX_TRIES = 10_000
@@ -27,6 +33,8 @@ class Exploration:
     """Share of trajectories that start lined up in front of the opening."""
     aligned_yaw_noise: float = 0.05
     """Standard deviation (rad) of the yaw of aligned starts around the passing orientation."""
+    aligned_y_noise: float = 0.01
+    """Standard deviation of the offset across the opening of aligned starts (the play is 0.04)."""
     aligned_push: bool = True
     """Aligned trajectories push towards the far side (random strength) and turn a third as hard."""
 
@@ -41,14 +49,19 @@ def passing_yaw(cells: np.ndarray) -> float:
     return 0.0 if span[1] <= MAX_WIDTH_CELLS else np.pi / 2
 
 
-def aligned_start(cells: np.ndarray, yaw_noise: float, rng: np.random.Generator) -> np.ndarray | None:
+def aligned_start(
+    cells: np.ndarray, yaw_noise: float, y_noise: float, rng: np.random.Generator
+) -> np.ndarray | None:
     """A pose in front of the opening on a random side, turned to pass; None when it would not fit."""
     yaw = passing_yaw(cells) + np.pi * rng.integers(2) + rng.normal(0.0, yaw_noise)
-    half_length = float(np.abs(centred(cells) @ [np.cos(yaw), -np.sin(yaw)]).max() + 0.5) * CELL
+    corners = cell_corners(cells, np.array([0.0, 0.0, yaw]))
+    xs, ys = corners[..., 0], corners[..., 1]
     side = 1 if rng.random() < 0.5 else -1
-    room = TABLE_HALF - WALL_HALF_THICKNESS - 2 * half_length
+    near, far = (-xs.min(), xs.max()) if side > 0 else (xs.max(), -xs.min())
+    room = TABLE_HALF - WALL_HALF_THICKNESS - near - far
     gap = rng.uniform(0.0, max(room, 0.0))
-    pose = np.array([side * (WALL_HALF_THICKNESS + half_length + gap), rng.normal(0, CELL / 2), yaw])
+    x = side * (WALL_HALF_THICKNESS + gap) - (xs.min() if side > 0 else xs.max())
+    pose = np.array([x, rng.normal(0, y_noise) - (ys.min() + ys.max()) / 2, yaw])
     if on_table(cells, pose) and not overlaps_wall(cells, pose):
         return pose.astype(np.float32)
     return None
@@ -65,7 +78,9 @@ def actions(n: int, bound: float, dim: int, hold_mean: float, rng: np.random.Gen
     return out
 
 
-def towards_far_side(actions: np.ndarray, start_x: float, bound: float, rng: np.random.Generator) -> np.ndarray:
+def towards_far_side(
+    actions: np.ndarray, start_x: float, bound: float, rng: np.random.Generator
+) -> np.ndarray:
     """Random actions whose x-force points away from the start's side of the wall, with weaker torques."""
     out = actions.copy()
     out[:, 0] = -np.sign(start_x) * rng.uniform(0.0, bound, size=len(out))

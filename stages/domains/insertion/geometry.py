@@ -18,8 +18,14 @@ WALL_HALF_THICKNESS = CELL / 2
 OPENING = OPENING_CELLS * CELL
 WALL_SEGMENT_HALF_LENGTH = (TABLE_HALF - OPENING / 2) / 2
 WALL_SEGMENTS = (
-    (np.array([0.0, OPENING / 2 + WALL_SEGMENT_HALF_LENGTH]), np.array([WALL_HALF_THICKNESS, WALL_SEGMENT_HALF_LENGTH])),
-    (np.array([0.0, -OPENING / 2 - WALL_SEGMENT_HALF_LENGTH]), np.array([WALL_HALF_THICKNESS, WALL_SEGMENT_HALF_LENGTH])),
+    (
+        np.array([0.0, OPENING / 2 + WALL_SEGMENT_HALF_LENGTH]),
+        np.array([WALL_HALF_THICKNESS, WALL_SEGMENT_HALF_LENGTH]),
+    ),
+    (
+        np.array([0.0, -OPENING / 2 - WALL_SEGMENT_HALF_LENGTH]),
+        np.array([WALL_HALF_THICKNESS, WALL_SEGMENT_HALF_LENGTH]),
+    ),
 )
 """(centre, half size) of the two wall boxes either side of the opening."""
 SQUARE_CORNERS = np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])

@@ -49,8 +49,8 @@ def _wall_geoms() -> str:
 
 def _rim_geoms() -> str:
     offset, length = TABLE_HALF + RIM_HALF, TABLE_HALF + 2 * RIM_HALF
-    boxes = [(offset, 0, RIM_HALF, length), (-offset, 0, RIM_HALF, length)]
-    boxes += [(0, offset, length, RIM_HALF), (0, -offset, length, RIM_HALF)]
+    boxes = [(offset, 0.0, RIM_HALF, length), (-offset, 0.0, RIM_HALF, length)]
+    boxes += [(0.0, offset, length, RIM_HALF), (0.0, -offset, length, RIM_HALF)]
     return "\n".join(
         f'<geom name="rim{i}" type="box" pos="{x} {y} {CELL / 2}" size="{hx} {hy} {CELL / 2}" '
         f'group="{HIDDEN_GROUP}" contype="0" conaffinity="1" condim="1" margin="0"/>'
@@ -63,6 +63,9 @@ XML = f"""
   <option timestep="{TIMESTEP}" gravity="0 0 0" integrator="implicitfast">
     <flag midphase="disable"/>
   </option>
+  <default>
+    <geom solref="{2 * TIMESTEP} 1" solimp="0.99 0.999 0.0005"/>
+  </default>
   <visual>
     <quality offsamples="0"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.65 0.65 0.65" specular="0 0 0"/>
@@ -161,7 +164,7 @@ class Scene:
         return np.array([c * x - s * y, s * x + c * y])
 
     def penetration(self) -> float:
-        """Deepest overlap between a cell and the wall found by MuJoCo's collision detection (0 when apart)."""
+        """Deepest cell-wall overlap found by MuJoCo's collision detection (0.0 when apart)."""
         mujoco.mj_forward(self.model, self.data)
         cells = set(self._cell_ids.tolist())
         depths = [

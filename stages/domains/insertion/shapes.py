@@ -3,13 +3,13 @@
 A shape is an integer array (n, 2) of grid offsets in the order the cells were laid down; its first, middle
 (index n // 2) and last cells are where the actions act.
 
-The passability rule: the opening is ``OPENING_CELLS`` = 2.8 cell sides wide and the wall one cell thick. A
-shape is passable when its bounding box (in its laid-down orientation) is at most ``MAX_WIDTH_CELLS`` = 2 cells
-on its short side, and at most ``MAX_LENGTH_CELLS`` = 7 on its long side. Turned so that its short side lies
-along the wall, such a shape slides straight through with 0.8 of a cell of play, and a 7-cell length (0.35)
-still fits between the wall and the table's edge (0.375) to turn and line up there. A shape 3 or more cells wide
-in both grid orientations cannot pass at a grid orientation, and is rejected. Seen at a random orientation,
-nearly every passable shape needs turning first (`needs_turning` measures it).
+The passability rule: the opening is ``OPENING_CELLS`` = 2.8 cell sides wide and the wall one cell thick.
+A shape is passable when its bounding box (in its laid-down orientation) is at most ``MAX_WIDTH_CELLS`` = 2
+cells on its short side, and at most ``MAX_LENGTH_CELLS`` = 7 on its long side. Turned so that its short side
+lies along the wall, such a shape slides straight through with 0.8 of a cell of play, and a 7-cell length
+(0.35) still fits between the wall and the table's edge (0.375) to line up there. A shape 3 or more cells
+wide in both grid orientations cannot pass at a grid orientation, and is rejected. At a random orientation,
+about 80% of the training shapes are too wide for the opening and must turn first (`needs_turning`).
 """
 
 from __future__ import annotations
