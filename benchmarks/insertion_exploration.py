@@ -30,13 +30,15 @@ def measure(
     domain: InsertionDomain, policy: Exploration, shapes: int, trajectories: int, length: int
 ) -> tuple[float, float]:
     passed = entered = total = 0
+    domain.exploration = policy
     rng = np.random.default_rng(0)
     for _ in range(shapes):
         context = domain.sample_context(rng)
         cells = decode_shape(context)
         for _ in range(trajectories):
-            start, actions = domain.exploration_trajectory(context, length, rng, policy)
+            start = domain.sample_state(context, rng)
             domain.reset(context, start)
+            actions = domain.sample_actions(rng, length)
             sides = {side_of_wall(cells, start)}
             for action in actions:
                 sides.add(side_of_wall(cells, domain.step(action)))

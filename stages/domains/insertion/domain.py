@@ -110,6 +110,8 @@ class InsertionDomain:
         self.cells = np.zeros((1, 2), np.int64)
         self._context = encode_shape(self.cells)
         self._state = np.zeros(3, np.float32)
+        self.exploration: Exploration = DEFAULT
+        """The exploration of collected trajectories (start poses and actions)."""
 
     def sample_context(self, rng: np.random.Generator) -> np.ndarray:
         return encode_shape(sample_shape(int(rng.choice(TRAIN_CELL_COUNTS)), rng))
@@ -119,7 +121,7 @@ class InsertionDomain:
             raise ValueError(f"test shapes have {', '.join(map(str, TEST_CELL_COUNTS))} cells, not {n_cells}")
         return encode_shape(sample_shape(n_cells, rng))
 
-    def sample_state(self, context: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def sample_pose(self, context: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """A uniformly random pose on the table, clear of the wall."""
         cells = decode_shape(context)
         for _ in range(MAX_TRIES):
@@ -129,33 +131,45 @@ class InsertionDomain:
                 return pose
         raise RuntimeError(f"no free pose found for the {len(cells)}-cell shape")
 
-    def sample_state_on_side(self, context: np.ndarray, side: int, rng: np.random.Generator) -> np.ndarray:
+    def sample_pose_on_side(self, context: np.ndarray, side: int, rng: np.random.Generator) -> np.ndarray:
         cells = decode_shape(context)
         for _ in range(MAX_TRIES):
-            pose = self.sample_state(context, rng)
+            pose = self.sample_pose(context, rng)
             if side_of_wall(cells, pose) == side:
                 return pose
         raise RuntimeError(f"no pose found for the {len(cells)}-cell shape on side {side} of the wall")
 
-    def sample_action(self, rng: np.random.Generator) -> np.ndarray:
-        return rng.uniform(-self.action_bound, self.action_bound, size=4).astype(np.float32)
-
-    def exploration_trajectory(
-        self, context: np.ndarray, length: int, rng: np.random.Generator, policy: Exploration = DEFAULT
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Start pose and `length` random actions of one training trajectory (see `exploration`)."""
-        actions = exploration.actions(length, self.action_bound, self.action_dim, policy.hold_mean, rng)
+    def sample_state(self, context: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Where a training trajectory starts: lined up in front of the opening (a share
+        `exploration.aligned_starts` of them), else anywhere."""
+        policy = self.exploration
         if rng.random() < policy.aligned_starts:
             cells = decode_shape(context)
             for _ in range(100):
                 pose = exploration.aligned_start(cells, policy.aligned_yaw_noise, policy.aligned_y_noise, rng)
                 if pose is not None:
-                    if policy.aligned_push:
-                        actions = exploration.towards_far_side(
-                            actions, float(pose[0]), self.action_bound, rng
-                        )
-                    return pose, actions
-        return self.sample_state(context, rng), actions
+                    return pose
+        return self.sample_pose(context, rng)
+
+    def sample_action(self, rng: np.random.Generator) -> np.ndarray:
+        return rng.uniform(-self.action_bound, self.action_bound, size=4).astype(np.float32)
+
+    def sample_actions(self, rng: np.random.Generator, length: int) -> np.ndarray:
+        """The random actions of a trajectory from the current pose: a shape that fits through the opening
+        as it stands is pushed towards the far side (random strength, weaker turns), others get uniform
+        random actions (see `exploration`)."""
+        policy = self.exploration
+        actions = exploration.actions(length, self.action_bound, self.action_dim, policy.hold_mean, rng)
+        if policy.aligned_push and exploration.fits_opening(self.cells, self._state):
+            actions = exploration.towards_far_side(actions, float(self._state[0]), self.action_bound, rng)
+        return actions
+
+    def sample_test_task(
+        self, rng: np.random.Generator, index: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Even indices are hard, odd ones easy; cell counts cycle through 3, 6, 11 within each kind."""
+        n_cells = TEST_CELL_COUNTS[(index // 2) % len(TEST_CELL_COUNTS)]
+        return self.sample_task(rng, blocked=index % 2 == 0, n_cells=n_cells)
 
     def sample_task(
         self, rng: np.random.Generator, blocked: bool, n_cells: int | None = None
@@ -166,11 +180,22 @@ class InsertionDomain:
         cells = decode_shape(context)
         for _ in range(MAX_TRIES):
             side = int(rng.choice([-1, 1]))
-            start = self.sample_state_on_side(context, side, rng)
-            goal = self.sample_state_on_side(context, -side if blocked else side, rng)
+            start = self.sample_pose_on_side(context, side, rng)
+            goal = self.sample_pose_on_side(context, -side if blocked else side, rng)
             if blocked or mean_cell_distance(cells, start, goal) >= MIN_EASY_DISTANCE:
                 return context, start, goal
         raise RuntimeError(f"no {'hard' if blocked else 'easy'} task found in {MAX_TRIES} tries")
+
+    def task_labels(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> dict[str, bool | str]:
+        """`difficulty`: hard when start and goal lie on opposite sides of the wall, else easy; `cells`."""
+        hard = self.is_blocked(context, start, goal)
+        return {"difficulty": "hard" if hard else "easy", "cells": str(len(decode_shape(context)))}
+
+    def context_warnings(self, context: np.ndarray) -> list[str]:
+        n = len(decode_shape(context))
+        if n < min(TEST_CELL_COUNTS):
+            return [f"the shape has {n} cells; shapes of 3 to 11 cells are what this domain is built for"]
+        return []
 
     def is_blocked(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> bool:
         """Start and goal on opposite sides of the wall: the shape must pass the opening (a hard task)."""

@@ -14,11 +14,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from stages.domains.insertion.geometry import (
+    OPENING,
     TABLE_HALF,
     WALL_HALF_THICKNESS,
     cell_corners,
     on_table,
     overlaps_wall,
+    side_of_wall,
 )
 from stages.domains.insertion.shapes import MAX_WIDTH_CELLS, centred
 
@@ -76,6 +78,14 @@ def actions(n: int, bound: float, dim: int, hold_mean: float, rng: np.random.Gen
             current = rng.uniform(-bound, bound, size=dim)
         out[t] = current
     return out
+
+
+def fits_opening(cells: np.ndarray, pose: np.ndarray) -> bool:
+    """Whether the shape, on one side of the wall, lies within the opening's band across it (so a straight
+    push along x carries it through)."""
+    ys = cell_corners(cells, pose)[..., 1]
+    inside = ys.min() > -OPENING / 2 and ys.max() < OPENING / 2
+    return bool(inside and side_of_wall(cells, pose) != 0)
 
 
 def towards_far_side(

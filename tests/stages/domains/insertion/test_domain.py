@@ -14,7 +14,7 @@ from stages.domains.insertion.domain import (
     encode_shape,
     mean_cell_distance,
 )
-from stages.domains.insertion.exploration import aligned_start
+from stages.domains.insertion.exploration import aligned_start, fits_opening
 from stages.domains.insertion.geometry import (
     CELL,
     TABLE_HALF,
@@ -71,7 +71,7 @@ def test_pushing_into_the_wall_never_enters_it(domain: InsertionDomain) -> None:
     for _ in range(12):
         context = domain.sample_context(rng)
         cells = decode_shape(context)
-        start = domain.sample_state_on_side(context, -1, rng)
+        start = domain.sample_pose_on_side(context, -1, rng)
         domain.reset(context, start)
         for _ in range(40):
             action = np.array([0.05, rng.uniform(-0.05, 0.05), *rng.uniform(-0.05, 0.05, size=2)])
@@ -84,9 +84,8 @@ def test_exploration_trajectories_never_enter_the_wall(domain: InsertionDomain) 
     rng = np.random.default_rng(2)
     for _ in range(10):
         context = domain.sample_context(rng)
-        start, actions = domain.exploration_trajectory(context, 30, rng)
-        domain.reset(context, start)
-        for action in actions:
+        domain.reset(context, domain.sample_state(context, rng))
+        for action in domain.sample_actions(rng, 30):
             domain.step(action)
             assert domain.penetration() <= PENETRATION_TOLERANCE
 
@@ -199,6 +198,31 @@ def test_hard_tasks_straddle_the_wall_and_easy_ones_do_not(domain: InsertionDoma
         assert side_of_wall(cells, start) != 0 and side_of_wall(cells, goal) != 0
         if not blocked:
             assert mean_cell_distance(cells, start, goal) >= 0.2
+
+
+def test_test_tasks_alternate_hard_and_easy_and_cycle_cell_counts(domain: InsertionDomain) -> None:
+    for index in range(12):
+        context, start, goal = domain.sample_test_task(np.random.default_rng(index), index)
+        labels = domain.task_labels(context, start, goal)
+        assert labels["difficulty"] == ("hard" if index % 2 == 0 else "easy")
+        assert labels["cells"] == str(TEST_CELL_COUNTS[(index // 2) % 3])
+        assert domain.context_warnings(context) == []
+    assert "2 cells" in domain.context_warnings(encode_shape(np.array([[0, 0], [0, 1]])))[0]
+
+
+def test_exploration_pushes_a_lined_up_shape_through_and_jiggles_the_rest(domain: InsertionDomain) -> None:
+    context = encode_shape(BAR)
+    domain.reset(context, np.array([0.2, 0.0, 0.0], np.float32))
+    pushed = domain.sample_actions(np.random.default_rng(0), 50)
+    assert pushed.shape == (50, 4) and pushed.dtype == np.float32
+    assert np.all(pushed[:, 0] <= 0.0) and np.all(np.abs(pushed[:, 2:]) <= 0.05 / 3 + 1e-7)
+    domain.reset(context, np.array([0.2, 0.0, np.pi / 2], np.float32))
+    free = domain.sample_actions(np.random.default_rng(0), 200)
+    assert np.all(np.abs(free) <= 0.05) and (free[:, 0] > 0).mean() == pytest.approx(0.5, abs=0.1)
+    rng = np.random.default_rng(4)
+    starts = [domain.sample_state(context, rng) for _ in range(200)]
+    assert all(domain.validate_state(context, start) is None for start in starts)
+    assert np.mean([fits_opening(BAR, start) for start in starts]) == pytest.approx(0.5, abs=0.1)
 
 
 def test_sample_task_takes_a_cell_count(domain: InsertionDomain) -> None:
