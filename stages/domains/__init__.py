@@ -11,10 +11,10 @@ from types import ModuleType
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from stages.domains import arm, obstacle, wall  # noqa: E402
+from stages.domains import arm, insertion, obstacle, wall  # noqa: E402
 from stages.domains.base import Domain, DomainSpec, PlanScores, TaskLabels  # noqa: E402
 
-_PACKAGES: dict[str, ModuleType] = {package.SPEC.name: package for package in (wall, obstacle, arm)}
+_PACKAGES: dict[str, ModuleType] = {package.SPEC.name: package for package in (wall, obstacle, insertion, arm)}
 
 
 def domain_names() -> list[str]:

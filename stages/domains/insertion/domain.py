@@ -13,23 +13,24 @@ from typing import Any
 
 import numpy as np
 
+from stages.domains.base import PlanScores, TaskLabels
 from stages.domains.insertion import exploration
 from stages.domains.insertion.exploration import DEFAULT, Exploration
 from stages.domains.insertion.geometry import TABLE_HALF, cell_centres, on_table, overlaps_wall, side_of_wall
 from stages.domains.insertion.scene import Scene
+from stages.domains.insertion.scores import completeness, feasibility, fidelity
 from stages.domains.insertion.shapes import (
-    MAX_CELLS,
     TEST_CELL_COUNTS,
     TRAIN_CELL_COUNTS,
     sample_shape,
     shape_problem,
     symmetries,
 )
+from stages.domains.insertion.spec import CONTEXT_DIM, SPEC
 
 MAX_TRIES = 10_000
 MIN_EASY_DISTANCE = 0.2
 """Least mean per-cell distance between start and goal of an easy task (twice the success threshold)."""
-CONTEXT_DIM = 1 + 2 * MAX_CELLS
 
 
 def encode_shape(cells: np.ndarray) -> np.ndarray:
@@ -44,15 +45,18 @@ def decode_shape(context: np.ndarray) -> np.ndarray:
     return np.rint(np.asarray(context[1 : 1 + 2 * n], np.float64)).astype(np.int64).reshape(n, 2)
 
 
-def mean_cell_distance(cells: np.ndarray, pose: np.ndarray, goal: np.ndarray) -> float:
+def mean_cell_distance(
+    cells: np.ndarray, pose: np.ndarray, goal: np.ndarray, matches: list[np.ndarray] | None = None
+) -> float:
     """Mean over cells of the distance between each cell's centre at `pose` and at `goal`.
 
-    Cells are matched through the shape's own quarter-turn symmetries (a picture cannot tell them apart),
-    taking the closest match.
+    Cells are matched through the shape's own quarter-turn symmetries (`matches`, computed when not
+    given; a picture cannot tell them apart), taking the closest match.
     """
     here, there = cell_centres(cells, pose), cell_centres(cells, goal)
     return min(
-        float(np.mean(np.linalg.norm(here - there[permutation], axis=1))) for permutation in symmetries(cells)
+        float(np.mean(np.linalg.norm(here - there[permutation], axis=1)))
+        for permutation in (symmetries(cells) if matches is None else matches)
     )
 
 
@@ -94,20 +98,13 @@ def _cells(data: Any) -> np.ndarray:
 class InsertionDomain:
     """A rigid polyomino on a 0.8 x 0.8 table, with a fixed wall whose opening it must be turned to pass."""
 
-    name = "insertion"
-    action_dim = 4
-    action_bound = 0.05
-    context_dim = CONTEXT_DIM
-    state_dim = 3
-    image_size = 64
-    success_threshold = 0.1
-    max_steps = 400
-    replan_every = 80
-    metres_per_pixel = 2 * TABLE_HALF / image_size
+    spec = SPEC
+    metres_per_pixel = 2 * TABLE_HALF / SPEC.image_size
 
     def __init__(self) -> None:
-        self.scene = Scene(self.image_size)
+        self.scene = Scene(SPEC.image_size)
         self.cells = np.zeros((1, 2), np.int64)
+        self._matches = symmetries(self.cells)
         self._context = encode_shape(self.cells)
         self._state = np.zeros(3, np.float32)
         self.exploration: Exploration = DEFAULT
@@ -151,17 +148,14 @@ class InsertionDomain:
                     return pose
         return self.sample_pose(context, rng)
 
-    def sample_action(self, rng: np.random.Generator) -> np.ndarray:
-        return rng.uniform(-self.action_bound, self.action_bound, size=4).astype(np.float32)
-
     def sample_actions(self, rng: np.random.Generator, length: int) -> np.ndarray:
         """The random actions of a trajectory from the current pose: a shape that fits through the opening
         as it stands is pushed towards the far side (random strength, weaker turns), others get uniform
         random actions (see `exploration`)."""
         policy = self.exploration
-        actions = exploration.actions(length, self.action_bound, self.action_dim, policy.hold_mean, rng)
+        actions = exploration.actions(length, SPEC.action_bound, SPEC.action_dim, policy.hold_mean, rng)
         if policy.aligned_push and exploration.fits_opening(self.cells, self._state):
-            actions = exploration.towards_far_side(actions, float(self._state[0]), self.action_bound, rng)
+            actions = exploration.towards_far_side(actions, float(self._state[0]), SPEC.action_bound, rng)
         return actions
 
     def sample_test_task(
@@ -186,10 +180,17 @@ class InsertionDomain:
                 return context, start, goal
         raise RuntimeError(f"no {'hard' if blocked else 'easy'} task found in {MAX_TRIES} tries")
 
-    def task_labels(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> dict[str, bool | str]:
+    def task_labels(self, context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> TaskLabels:
         """`difficulty`: hard when start and goal lie on opposite sides of the wall, else easy; `cells`."""
         hard = self.is_blocked(context, start, goal)
         return {"difficulty": "hard" if hard else "easy", "cells": str(len(decode_shape(context)))}
+
+    def plan_scores(self, plan: np.ndarray, context_image: np.ndarray, goal_image: np.ndarray) -> PlanScores:
+        return PlanScores(
+            fidelity=fidelity(plan, context_image),
+            feasibility=feasibility(plan, context_image),
+            completeness=completeness(plan, goal_image, context_image),
+        )
 
     def context_warnings(self, context: np.ndarray) -> list[str]:
         n = len(decode_shape(context))
@@ -222,12 +223,13 @@ class InsertionDomain:
         if not np.array_equal(np.asarray(context, np.float32), self._context):
             self._context = np.asarray(context, np.float32).copy()
             self.cells = decode_shape(self._context)
+            self._matches = symmetries(self.cells)
             self.scene.set_shape(self.cells)
         self._state = np.asarray(state, np.float32).copy()
         self.scene.set_pose(self._state)
 
     def step(self, action: np.ndarray) -> np.ndarray:
-        move = np.clip(np.asarray(action, np.float64), -self.action_bound, self.action_bound)
+        move = np.clip(np.asarray(action, np.float64), -SPEC.action_bound, SPEC.action_bound)
         self.scene.step(move, middle=len(self.cells) // 2)
         self._state = self.scene.pose()
         return self._state.copy()
@@ -249,7 +251,7 @@ class InsertionDomain:
 
     def distance(self, state: np.ndarray, goal: np.ndarray) -> float:
         """Mean per-cell distance (see `mean_cell_distance`) for the shape last reset."""
-        return mean_cell_distance(self.cells, state, goal)
+        return mean_cell_distance(self.cells, state, goal, self._matches)
 
     def world_to_pixel(self, xy: np.ndarray) -> np.ndarray:
         """Float (row, col) image coordinates, pixel centres at integers, of world points (..., 2)."""

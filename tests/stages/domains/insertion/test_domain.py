@@ -146,9 +146,6 @@ def test_a_step_settles_and_actions_are_clipped(domain: InsertionDomain) -> None
     domain.reset(context, np.array([-0.2, 0.0, 0.3], np.float32))
     turned = domain.step(np.array([0.0, 0.0, 0.05, 0.05]))
     assert 0.03 < turned[2] - 0.3 < 0.15
-    rng = np.random.default_rng(3)
-    actions = np.stack([domain.sample_action(rng) for _ in range(100)])
-    assert actions.shape == (100, 4) and np.all(np.abs(actions) <= 0.05)
 
 
 def test_the_shape_stays_on_the_table(domain: InsertionDomain) -> None:

@@ -1,0 +1,26 @@
+"""Block-insertion facts and defaults: 0.8 x 0.8 table, 4-D actions in [-0.05, 0.05]^4, 400 steps."""
+
+from __future__ import annotations
+
+from stages.config import CollectConfig
+from stages.domains.base import DomainSpec
+from stages.domains.insertion.shapes import MAX_CELLS
+
+CONTEXT_DIM = 1 + 2 * MAX_CELLS
+"""A shape as a vector: its cell count, then the (x, y) of each cell, zero-padded."""
+
+SPEC = DomainSpec(
+    name="insertion",
+    action_dim=4,
+    action_bound=0.05,
+    context_dim=CONTEXT_DIM,
+    state_dim=3,
+    image_size=64,
+    success_threshold=0.1,
+    max_steps=400,
+    replan_every=80,
+    presets={
+        "quick": {CollectConfig: {"n_contexts": 100, "n_trajectories": 20, "trajectory_length": 25}},
+        "paper": {CollectConfig: {"n_contexts": 360, "n_trajectories": 20, "trajectory_length": 50}},
+    },
+)
