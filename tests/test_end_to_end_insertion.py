@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from stages.domains.insertion.domain import decode_shape
+from stages.domains.insertion.domain import InsertionDomain, decode_shape
 from stages.domains.insertion.scores import blue_mask, cell_area_px
 from stages.domains.insertion.shapes import TRAIN_CELL_COUNTS, is_connected, is_passable
 from tests.htmcli.test_cli import assert_one_line_error, htm
@@ -31,7 +31,8 @@ def test_collect_writes_training_shapes_only(tmp_path: Path) -> None:
     payload = json.loads(result.stdout)
     assert payload["domain"] == "insertion" and payload["contexts"] == 6
     with h5py.File(payload["artifact"]) as f:
-        shapes = [decode_shape(params) for params in f["contexts/params"][:]]
+        params = f["contexts/params"][:]
+        shapes = [decode_shape(context) for context in params]
         observations, actions, states = f["observations"], f["actions"][:], f["states"][:]
         assert observations.shape == (6, 6, 11, 64, 64, 3)
         assert actions.shape == (6, 6, 10, 4) and np.all(np.abs(actions) <= 0.05)
@@ -41,6 +42,13 @@ def test_collect_writes_training_shapes_only(tmp_path: Path) -> None:
         assert len(cells) in TRAIN_CELL_COUNTS and len(cells) not in (3, 6, 11)
         assert is_connected(cells) and is_passable(cells)
         assert blue_mask(image).sum() == pytest.approx(len(cells) * cell_area_px(64), rel=0.25)
+    domain = InsertionDomain()
+    for context, poses in zip(params, states, strict=True):
+        domain.reset(context, poses[0, 0])
+        for pose in poses.reshape(-1, 3):
+            domain.scene.set_pose(pose)
+            assert domain.penetration() <= 1e-3
+    domain.close()
 
 
 def test_tiny_run_reports_difficulty_and_cell_counts(tiny_run: tuple[Path, dict[str, Any]]) -> None:
