@@ -14,7 +14,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from stages.domains import arm, insertion, obstacle, wall  # noqa: E402
 from stages.domains.base import Domain, DomainSpec, PlanScores, TaskLabels  # noqa: E402
 
-_PACKAGES: dict[str, ModuleType] = {package.SPEC.name: package for package in (wall, obstacle, insertion, arm)}
+_PACKAGES: dict[str, ModuleType] = {
+    package.SPEC.name: package for package in (wall, obstacle, insertion, arm)
+}
 
 
 def domain_names() -> list[str]:
