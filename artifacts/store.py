@@ -28,6 +28,8 @@ KINDS = (
     "cvae",
     "connectivity",
     "inverse",
+    "classifier",
+    "video",
     "nodes",
     "graph",
     "plan",

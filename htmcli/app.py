@@ -26,6 +26,8 @@ COMMANDS: dict[str, Callable[..., None]] = {
     "train-cvae": train.train_cvae_command,
     "train-cpc": train.train_cpc_command,
     "train-inverse": train.train_inverse_command,
+    "train-classifier": train.train_classifier_command,
+    "train-video": train.train_video_command,
     "hallucinate": planning.hallucinate_command,
     "build-graph": planning.build_graph_command,
     "plan": planning.plan_command,
@@ -33,6 +35,7 @@ COMMANDS: dict[str, Callable[..., None]] = {
     "task": data.task_command,
     "evaluate": evaluation.evaluate_command,
     "run": evaluation.run_command,
+    "report": evaluation.report_command,
     "ls": inspect.ls_command,
     "show": inspect.show_command,
 }

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -24,6 +25,7 @@ from htmcli.options import (
     SeedOpt,
     StoreOpt,
     WorkersOpt,
+    ref_option,
 )
 from htmcli.planning import (
     AvoidStalled,
@@ -47,6 +49,21 @@ from stages.pipeline import Pipeline, cached_run, run_pipeline
 from stages.precision import resolve as resolve_precision
 from stages.tasks import held_out_tasks, read_tasks
 
+MethodsOpt = Annotated[
+    str,
+    typer.Option(
+        "--methods",
+        help="Comma-separated planning methods run on the same tasks: htm, sptm, sptm-threshold, vf-mse, "
+        "vf-green, inverse, and the ablation entries cpc-binary, cpc-energy, cpc-density, bce-binary, "
+        "bce-energy, bce-density.",
+    ),
+]
+ReportOpt = Annotated[
+    Path | None,
+    typer.Option("--report", help="Also write a static HTML report (index.html) of the evaluation here."),
+]
+ClassifierRef = Annotated[str | None, ref_option("classifier")]
+VideoRef = Annotated[str | None, ref_option("video")]
 TaskFile = Annotated[Path | None, typer.Option(help="Run these tasks instead of the held-out test tasks.")]
 Tasks = Annotated[int | None, typer.Option("--tasks", help=field_help(EvaluateConfig, "n_tasks"))]
 
@@ -58,6 +75,10 @@ def evaluate_command(
     cvae: CvaeRef = None,
     connectivity: ConnectivityRef = None,
     inverse: InverseRef = None,
+    methods: MethodsOpt = "htm",
+    classifier: ClassifierRef = None,
+    video: VideoRef = None,
+    report: ReportOpt = None,
     samples: Samples = None,
     weight: Weight = None,
     reject_implausible: RejectImplausible = None,
@@ -78,15 +99,26 @@ def evaluate_command(
     quiet: QuietOpt = False,
     precision: PrecisionOpt = "auto",
 ) -> None:
-    """Run HTM on held-out tasks (or a task file) and report success rate, mean final distance, mean steps
-    and plan fidelity, feasibility and completeness. Reads the three models; writes an `evaluation`."""
+    """Run planning methods (HTM by default) on held-out tasks (or a task file) and report per method the
+    success rate, final distance, steps, plan fidelity, feasibility and completeness and seconds per plan,
+    with 95% confidence intervals. Reads the three models (and a `classifier` or `video` model for the
+    methods that use one); writes one `evaluation`, and with --report a page comparing the methods."""
     session = Session.open(store, json_out, quiet)
     dev = device(device_name)
+    from stages.methods import get_method, parse_methods
+
+    chosen = [get_method(name).configured(preset) for name in parse_methods(methods)]
+    needs = {need for method in chosen for need in method.needs}
     config = preset_config(EvaluateConfig, preset, n_tasks=tasks)
     task_list = read_tasks(task_file) if task_file else held_out_tasks(domain, config.n_tasks)
     if not task_list:
         raise HtmError("--tasks must be at least 1")
-    models = resolve_models(session, cvae, connectivity, inverse, task_list[0].domain)
+    domain_name = task_list[0].domain
+    models = dataclasses.replace(
+        resolve_models(session, cvae, connectivity, inverse, domain_name),
+        classifier=session.resolve(classifier, "classifier", domain_name) if "classifier" in needs else None,
+        video=session.resolve(video, "video", domain_name) if "video" in needs else None,
+    )
     settings = planning_settings(
         preset,
         seed,
@@ -105,7 +137,33 @@ def evaluate_command(
     )
     from stages.evaluate import evaluate
 
-    session.emit(evaluate(session.store, task_list, models, settings, dev, force))
+    outcome = evaluate(session.store, task_list, models, settings, dev, force, chosen)
+    extra = {}
+    if report is not None:
+        from stages.report import write_report
+
+        extra["report"] = str(write_report([outcome.info], report).resolve())
+    session.emit(outcome, **extra)
+
+
+def report_command(
+    evaluations: Annotated[
+        list[str], typer.Argument(help="Evaluation artifacts (paths or ids) of the same methods and tasks.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Folder for index.html and its pictures.")],
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    quiet: QuietOpt = False,
+) -> None:
+    """Write the comparison page of one or more evaluations (e.g. one per seed: the table then shows means
+    over seeds with their 95% intervals). Reads `evaluation` artifacts; writes index.html, success.png,
+    results.md and results.json into --out."""
+    session = Session.open(store, json_out, quiet)
+    infos = [session.resolve(ref, "evaluation") for ref in evaluations]
+    from stages.report import write_report
+
+    index = write_report(infos, out).resolve()
+    session.emit_data({"report": str(index), "evaluations": [i.id for i in infos]}, str(index))
 
 
 def run_command(

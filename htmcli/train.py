@@ -1,4 +1,4 @@
-"""`htm train-cvae`, `htm train-cpc` and `htm train-inverse`."""
+"""`htm train-cvae`, `htm train-cpc`, `htm train-inverse`, `htm train-classifier` and `htm train-video`."""
 
 from __future__ import annotations
 
@@ -20,7 +20,15 @@ from htmcli.options import (
     StoreOpt,
 )
 from htmcli.session import Session, device
-from stages.config import CpcConfig, CvaeConfig, InverseConfig, field_help, preset_config
+from stages.config import (
+    ClassifierConfig,
+    CpcConfig,
+    CvaeConfig,
+    InverseConfig,
+    VideoConfig,
+    field_help,
+    preset_config,
+)
 
 
 def _help(cls: type, name: str) -> object:
@@ -140,3 +148,58 @@ def train_inverse_command(
     from stages.train_inverse import train_inverse
 
     session.emit(train_inverse(session.store, data, config, seed, device(device_name), force))
+
+
+def train_classifier_command(
+    dataset: DatasetRef = None,
+    epochs: Annotated[int | None, _help(ClassifierConfig, "epochs")] = None,
+    batches_per_epoch: Annotated[int | None, _help(ClassifierConfig, "batches_per_epoch")] = None,
+    within: Annotated[int | None, _help(ClassifierConfig, "within")] = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Train SPTM's connectivity classifier with binary cross-entropy: pairs of frames a few steps apart in
+    one trajectory against pairs from two trajectories of the same context. Reads a `dataset`; writes a
+    `classifier` artifact (used by `htm evaluate --methods sptm`)."""
+    if within is not None and within < 1:
+        raise HtmError(f"--within must be at least 1, got {within}")
+    session = Session.open(store, json_out, quiet)
+    data = session.resolve(dataset, "dataset")
+    config = preset_config(
+        ClassifierConfig, preset, epochs=epochs, batches_per_epoch=batches_per_epoch, within=within
+    )
+    from stages.train_classifier import train_classifier
+
+    session.emit(train_classifier(session.store, data, config, seed, device(device_name), force))
+
+
+def train_video_command(
+    dataset: DatasetRef = None,
+    epochs: Annotated[int | None, _help(VideoConfig, "epochs")] = None,
+    batches_per_epoch: Annotated[int | None, _help(VideoConfig, "batches_per_epoch")] = None,
+    rollout: Annotated[int | None, _help(VideoConfig, "rollout")] = None,
+    store: StoreOpt = None,
+    json_out: JsonOpt = False,
+    force: ForceOpt = False,
+    device_name: DeviceOpt = "auto",
+    seed: SeedOpt = 0,
+    preset: PresetOpt = "quick",
+    quiet: QuietOpt = False,
+) -> None:
+    """Train the action-conditioned video predictor that Visual Foresight plans with. Reads a `dataset`;
+    writes a `video` artifact (used by `htm evaluate --methods vf-mse,vf-green`)."""
+    if rollout is not None and rollout < 1:
+        raise HtmError(f"--rollout must be at least 1, got {rollout}")
+    session = Session.open(store, json_out, quiet)
+    data = session.resolve(dataset, "dataset")
+    config = preset_config(
+        VideoConfig, preset, epochs=epochs, batches_per_epoch=batches_per_epoch, rollout=rollout
+    )
+    from stages.train_video import train_video
+
+    session.emit(train_video(session.store, data, config, seed, device(device_name), force))

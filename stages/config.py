@@ -119,6 +119,60 @@ class InverseConfig:
 
 
 @dataclass(frozen=True)
+class ClassifierConfig:
+    image_size: int = 64
+    """Side in pixels of the images the networks see (the data is resized to it)."""
+    z_dim: int = 32
+    """Size of the embedding z; the logit that two images are close is z'^T W z, as CPC's log f."""
+    channels: tuple[int, ...] = (32, 64, 128, 256)
+    """Convolution widths, one stride-2 layer each."""
+    epochs: int = 20
+    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
+    batches_per_epoch: int = 300
+    """Updates per epoch."""
+    batch_size: int = 128
+    """Image pairs per update, half positive and half negative."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    within: int = 2
+    """Positives are pairs of frames 1..within steps apart in the same trajectory (SPTM's h)."""
+
+
+@dataclass(frozen=True)
+class VideoConfig:
+    image_size: int = 64
+    """Side in pixels of the frames the predictor sees and predicts (the data is resized to it)."""
+    channels: tuple[int, ...] = (32, 64, 128, 256)
+    """Convolution widths of the encoder and decoder, one stride-2 layer each."""
+    latent_dim: int = 16
+    """Size of the latent state that each action moves."""
+    epochs: int = 20
+    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
+    batches_per_epoch: int = 300
+    """Updates per epoch."""
+    batch_size: int = 32
+    """Sequences per update."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    rollout: int = 10
+    """Frames predicted from one observed frame during training, without seeing the true ones."""
+
+
+@dataclass(frozen=True)
+class ForesightConfig:
+    horizon: int = 15
+    """Actions per sequence that the cross-entropy method searches over."""
+    iterations: int = 3
+    """Cross-entropy method iterations per plan."""
+    samples: int = 200
+    """Action sequences drawn per iteration."""
+    elites: int = 10
+    """Best sequences the next iteration's Gaussian is fitted to."""
+    act_steps: int = 10
+    """Actions of the best sequence executed before planning again."""
+
+
+@dataclass(frozen=True)
 class HallucinateConfig:
     n_samples: int = 300
     """Images hallucinated from the CVAE for the new context (the nodes of the graph)."""
@@ -132,7 +186,8 @@ class HallucinateConfig:
 @dataclass(frozen=True)
 class GraphConfig:
     weight: str = "density"
-    """Edge weight: `density` (normalised density ratio sum_s f(s, j) / f(i, j)) or `energy` (1 / f)."""
+    """Edge weight: `density` (normalised density ratio sum_s f(s, j) / f(i, j)), `energy` (1 / f) or
+    `binary` (1 for every edge the pruning threshold keeps)."""
     reject_implausible: bool = True
     """Leave out the hallucinations the connectivity model scores as implausible (below its floor)."""
 
@@ -186,6 +241,23 @@ _PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
             "samples_per_context": 8,
         },
         InverseConfig: {"image_size": 32, "channels": (8, 16, 32), "epochs": 2, "batches_per_epoch": 20},
+        ClassifierConfig: {
+            "image_size": 32,
+            "channels": (8, 16, 32),
+            "z_dim": 8,
+            "epochs": 2,
+            "batches_per_epoch": 20,
+            "batch_size": 32,
+        },
+        VideoConfig: {
+            "image_size": 32,
+            "channels": (8, 16, 32),
+            "epochs": 2,
+            "batches_per_epoch": 10,
+            "batch_size": 8,
+            "rollout": 5,
+        },
+        ForesightConfig: {"horizon": 8, "samples": 32, "elites": 4},
         HallucinateConfig: {"n_samples": 40},
         EvaluateConfig: {"n_tasks": 2},
         ExecuteConfig: {"max_steps": 40, "replan_every": 20},
@@ -195,6 +267,13 @@ _PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
         CvaeConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 8, "batches_per_epoch": 250},
         CpcConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 6, "batches_per_epoch": 150},
         InverseConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 4, "batches_per_epoch": 200},
+        ClassifierConfig: {
+            "image_size": 32,
+            "channels": (32, 64, 128),
+            "epochs": 6,
+            "batches_per_epoch": 150,
+        },
+        VideoConfig: {"image_size": 32, "channels": (16, 32, 64), "epochs": 6, "batches_per_epoch": 150},
         HallucinateConfig: {"n_samples": 1000},
     },
     "paper": {},

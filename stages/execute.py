@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import h5py
@@ -53,6 +54,12 @@ class Episode:
     blocked: bool = False
     avoided: list[int] = field(default_factory=list)
     """Graph nodes left out of later plans because the controller stalled on them, in order."""
+    plan_seconds: list[float] = field(default_factory=list)
+    """Wall time of each plan (graph search, or the search over action sequences)."""
+    prepare_seconds: float = 0.0
+    """Wall time spent once per task before the first plan (hallucinating and building the graph)."""
+    graph_images: np.ndarray | None = None
+    """The graph's node images the plans were drawn from, for pictures of the plan; None without a graph."""
 
     @property
     def steps(self) -> int:
@@ -137,7 +144,9 @@ def run_episode(
     )
 
     def replan(obs: np.ndarray) -> VisualPlan:
+        started = time.perf_counter()
         plan = planner.plan(obs, goal, avoid=episode.avoided)
+        episode.plan_seconds.append(time.perf_counter() - started)
         episode.plans.append(plan)
         episode.scores.append(vars(score_plan(plan.images, context, goal, geometry)))
         follower.target = 1
@@ -179,6 +188,7 @@ def run_tasks(
         for task in tasks:
             domain = domains.setdefault(task.domain, make_domain(task.domain))
             context_image, _, _ = render_task(domain, task)
+            started = time.perf_counter()
             nodes, graph = prepare_graph(
                 store,
                 models.cvae,
@@ -190,7 +200,9 @@ def run_tasks(
                 device,
             )
             planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
+            prepare_seconds = time.perf_counter() - started
             episode = run_episode(domain, task, planner, inverse, settings.execute, device)
+            episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images
             episodes.append(episode)
             advance(success=f"{sum(e.success for e in episodes)}/{len(episodes)}")
     for domain in domains.values():

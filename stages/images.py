@@ -97,3 +97,18 @@ def save_gif(path: Path, frames: np.ndarray, frame_ms: int = 400) -> None:
     animation.durations = [frame_ms] * len(frames)
     if not cv2.imwriteanimation(str(path), animation):
         raise HtmError(f"could not write {path}; check that its folder is writable")
+
+
+def wrapped_strip(images: np.ndarray, per_row: int = 8, scale: int = 2, gap: int = 2) -> np.ndarray:
+    """A strip that wraps into rows of at most `per_row` images, so long plans stay readable."""
+    shown = display_size(images, 64)
+    rows = []
+    for start in range(0, len(shown), per_row):
+        row = strip(shown[start : start + per_row], scale, gap)
+        full_width = per_row * (row.shape[0] + gap) - gap if len(shown) > per_row else row.shape[1]
+        padded = np.full((row.shape[0], full_width, 3), 255, np.uint8)
+        padded[:, : row.shape[1]] = row
+        rows.append(padded)
+    spacer = np.full((gap, rows[0].shape[1], 3), 255, np.uint8)
+    parts = [part for row in rows for part in (row, spacer)][:-1]
+    return np.concatenate(parts)

@@ -201,10 +201,20 @@ def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
     channels = tuple(hparams["channels"])
     if kind == "cvae":
         return CVAE(hparams["image_size"], hparams["latent_dim"], channels)
-    if kind == "connectivity":
+    if kind in ("connectivity", "classifier"):
         return Connectivity(hparams["image_size"], hparams["z_dim"], channels)
     if kind == "inverse":
         return InverseModel(hparams["image_size"], channels, hparams["action_dim"], hparams["action_bound"])
+    if kind == "video":
+        from stages.video_net import VideoPredictor
+
+        return VideoPredictor(
+            hparams["image_size"],
+            channels,
+            hparams["action_dim"],
+            hparams["action_bound"],
+            hparams["latent_dim"],
+        )
     raise ValueError(f"no network of kind {kind!r}")
 
 

@@ -9,7 +9,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.special import logsumexp
 
-WEIGHTS = ("density", "energy")
+WEIGHTS = ("density", "energy", "binary")
 
 
 def normalised_log_scores(log_scores: np.ndarray) -> np.ndarray:
@@ -20,12 +20,18 @@ def normalised_log_scores(log_scores: np.ndarray) -> np.ndarray:
 
 
 def edge_weights(log_scores: np.ndarray, weight: str) -> np.ndarray:
-    """Weight of edge i -> j: the density ratio sum_s f(i, s) / f(i, j), or the energy 1 / f(i, j)."""
+    """Weight of edge i -> j: the density ratio sum_s f(i, s) / f(i, j), the energy 1 / f(i, j), or
+    `binary` (SPTM's): 1 for every edge, so that which edges exist is decided by the pruning threshold
+    alone and the search finds the path of fewest edges above it."""
     if weight == "density":
         return np.exp(-normalised_log_scores(log_scores))
     if weight == "energy":
         shifted = log_scores - log_scores.max()
         weights = np.exp(-np.clip(shifted, -80, 0))
+        np.fill_diagonal(weights, np.inf)
+        return weights
+    if weight == "binary":
+        weights = np.ones(log_scores.shape, np.float64)
         np.fill_diagonal(weights, np.inf)
         return weights
     raise ValueError(f"unknown edge weight {weight!r}; choose one of {', '.join(WEIGHTS)}")

@@ -6,11 +6,13 @@ answer a fully cached pipeline at once.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
 from artifacts.store import ArtifactInfo
 from stages.config import (
+    ClassifierConfig,
     CollectConfig,
     CpcConfig,
     CvaeConfig,
@@ -19,6 +21,7 @@ from stages.config import (
     HallucinateConfig,
     InverseConfig,
     PlanConfig,
+    VideoConfig,
     as_params,
 )
 from stages.runner import StageSpec
@@ -27,6 +30,8 @@ COLLECT_VERSION = 1
 CVAE_VERSION = 2
 CPC_VERSION = 2
 INVERSE_VERSION = 1
+CLASSIFIER_VERSION = 1
+VIDEO_VERSION = 1
 EXECUTE_VERSION = 3
 EVALUATE_VERSION = 3
 
@@ -36,9 +41,17 @@ class Models:
     cvae: ArtifactInfo
     connectivity: ArtifactInfo
     inverse: ArtifactInfo
+    classifier: ArtifactInfo | None = None
+    """The BCE connectivity classifier, for the methods that use one."""
+    video: ArtifactInfo | None = None
+    """The action-conditioned video predictor, for the methods that use one."""
 
     def as_inputs(self) -> dict[str, ArtifactInfo]:
-        return {"cvae": self.cvae, "connectivity": self.connectivity, "inverse": self.inverse}
+        inputs = {"cvae": self.cvae, "connectivity": self.connectivity, "inverse": self.inverse}
+        for role in ("classifier", "video"):
+            if (info := getattr(self, role)) is not None:
+                inputs[role] = info
+        return inputs
 
 
 @dataclass(frozen=True)
@@ -82,6 +95,18 @@ def inverse_spec(dataset: ArtifactInfo, config: InverseConfig, seed: int) -> Sta
     )
 
 
+def classifier_spec(dataset: ArtifactInfo, config: ClassifierConfig, seed: int) -> StageSpec:
+    params = {**as_params(config), "seed": seed}
+    return StageSpec(
+        "train-classifier", "classifier", CLASSIFIER_VERSION, params, {"dataset": dataset}, dataset.domain
+    )
+
+
+def video_spec(dataset: ArtifactInfo, config: VideoConfig, seed: int) -> StageSpec:
+    params = {**as_params(config), "seed": seed}
+    return StageSpec("train-video", "video", VIDEO_VERSION, params, {"dataset": dataset}, dataset.domain)
+
+
 def tasks_spec(
     stage: str,
     kind: str,
@@ -102,8 +127,18 @@ def tasks_spec(
     )
 
 
-def evaluate_spec(domain: str, tasks_digest: str, models: Models, settings: PlanningSettings) -> StageSpec:
-    return tasks_spec("evaluate", "evaluation", EVALUATE_VERSION, domain, tasks_digest, models, settings)
+def evaluate_spec(
+    domain: str,
+    tasks_digest: str,
+    models: Models,
+    settings: PlanningSettings,
+    methods: dict[str, dict[str, Any]] | None = None,
+) -> StageSpec:
+    """`methods` (name -> the method's own parameters) is None for HTM alone (its key stays as it was)."""
+    spec = tasks_spec("evaluate", "evaluation", EVALUATE_VERSION, domain, tasks_digest, models, settings)
+    if methods is None:
+        return spec
+    return dataclasses.replace(spec, params={**spec.params, "methods": methods})
 
 
 def execute_spec(domain: str, tasks_digest: str, models: Models, settings: PlanningSettings) -> StageSpec:

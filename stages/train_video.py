@@ -1,0 +1,94 @@
+"""`htm train-video`: the action-conditioned video predictor that Visual Foresight plans with."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from artifacts.store import ArtifactInfo, Store
+from stages.config import VideoConfig
+from stages.data import Frames, float_images, load_frames
+from stages.runner import StageOutcome, Work, Writer, run_stage
+from stages.specs import video_spec
+from stages.training import model_writer, train
+from stages.video_net import VideoPredictor
+
+
+def video_batch(
+    frames: Frames, rollout: int, rng: np.random.Generator, n: int, device: torch.device
+) -> tuple[torch.Tensor, ...]:
+    """(first frame, context, actions (n, T), the T frames after them), T = min(rollout, actions per
+    trajectory)."""
+    steps = min(rollout, frames.length)
+    c = rng.integers(frames.n_contexts, size=n)
+    j = rng.integers(frames.n_trajectories, size=n)
+    t = rng.integers(frames.length - steps + 1, size=n)
+    times = t[:, None] + np.arange(steps + 1)[None]
+    sequence = frames.observations[c[:, None], j[:, None], times]
+    actions = frames.actions[c[:, None], j[:, None], times[:, :-1]]
+    return (
+        float_images(sequence[:, 0], device),
+        float_images(frames.contexts[c], device),
+        actions.to(device),
+        float_images(sequence[:, 1:], device),
+    )
+
+
+def video_step(
+    model: VideoPredictor, frames: Frames, config: VideoConfig, device: torch.device
+) -> Callable[[np.random.Generator, float], float]:
+    def step(rng: np.random.Generator, fraction: float) -> float:
+        first, context, actions, future = video_batch(frames, config.rollout, rng, config.batch_size, device)
+        loss = ((model(first, context, actions) - future) ** 2).flatten(2).sum(2).mean()
+        loss.backward()
+        return float(loss.detach())
+
+    return step
+
+
+@torch.no_grad()
+def held_out_error(model: VideoPredictor, frames: Frames, config: VideoConfig, device: torch.device) -> float:
+    """Mean squared pixel error of the last predicted frame of a fixed batch of rollouts."""
+    first, context, actions, future = video_batch(
+        frames, config.rollout, np.random.default_rng(777), 128, device
+    )
+    return float(((model(first, context, actions)[:, -1] - future[:, -1]) ** 2).mean())
+
+
+def train_video(
+    store: Store,
+    dataset: ArtifactInfo,
+    config: VideoConfig,
+    seed: int,
+    device: torch.device,
+    force: bool = False,
+) -> StageOutcome:
+    spec = video_spec(dataset, config, seed)
+
+    def compute(work: Work) -> Writer:
+        frames = load_frames(dataset, config.image_size)
+        meta = frames.metadata
+        torch.manual_seed(seed)
+        model = VideoPredictor(
+            config.image_size, config.channels, meta["action_dim"], meta["action_bound"], config.latent_dim
+        ).to(device)
+        result = train(
+            model,
+            video_step(model, frames, config, device),
+            epochs=config.epochs,
+            batches_per_epoch=config.batches_per_epoch,
+            lr=config.lr,
+            seed=seed,
+            work_dir=work.work_dir,
+            label="train-video",
+        )
+        work.resumed = result.resumed_from_epoch > 0
+        work.summary = {
+            "final_frame_mse": round(held_out_error(model, frames, config, device), 5),
+            "resumed_from_epoch": result.resumed_from_epoch,
+        }
+        return model_writer(model, result)
+
+    return run_stage(store, spec, compute, force=force)
