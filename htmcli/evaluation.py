@@ -11,6 +11,7 @@ from typing import Annotated
 import typer
 
 from artifacts.errors import HtmError
+from artifacts.store import ArtifactInfo
 from htmcli.options import (
     ConnectivityRef,
     CvaeRef,
@@ -116,8 +117,8 @@ def evaluate_command(
     domain_name = task_list[0].domain
     models = dataclasses.replace(
         resolve_models(session, cvae, connectivity, inverse, domain_name),
-        classifier=session.resolve(classifier, "classifier", domain_name) if "classifier" in needs else None,
-        video=session.resolve(video, "video", domain_name) if "video" in needs else None,
+        classifier=optional_model(session, classifier, "classifier", domain_name, needs),
+        video=optional_model(session, video, "video", domain_name, needs),
     )
     settings = planning_settings(
         preset,
@@ -144,6 +145,20 @@ def evaluate_command(
 
         extra["report"] = str(write_report([outcome.info], report).resolve())
     session.emit(outcome, **extra)
+
+
+def optional_model(
+    session: Session, ref: str | None, kind: str, domain: str, needs: set[str]
+) -> ArtifactInfo | None:
+    """The classifier or video model when a chosen method needs one, saying how to train it if missing."""
+    if kind not in needs:
+        return None
+    if ref is None and not session.store.list_artifacts(kind, domain):
+        raise HtmError(
+            f"a chosen method needs a {kind} model and {session.store.root} has none for domain {domain!r}; "
+            f"train one with `htm train-{kind}`"
+        )
+    return session.resolve(ref, kind, domain)
 
 
 def report_command(

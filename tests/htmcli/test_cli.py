@@ -18,12 +18,14 @@ STAGE_COMMANDS = [
     "train-cvae",
     "train-cpc",
     "train-inverse",
+    "train-classifier",
+    "train-video",
     "hallucinate",
     "build-graph",
     "plan",
     "execute",
 ]
-OTHER_COMMANDS = ["task", "evaluate", "run", "ls", "show"]
+OTHER_COMMANDS = ["task", "evaluate", "run", "report", "ls", "show"]
 
 
 def htm(

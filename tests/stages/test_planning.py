@@ -106,3 +106,14 @@ def test_widest_path_threshold_agrees_with_the_bisection(seed: int) -> None:
         log_p[rng.random((n, n)) < 0.7] = -np.inf  # sparse: often no path at all
         log_p[start, (start + 1) % n] = edge
     assert connecting_threshold(log_p, start, goal) == bisected_threshold(log_p, start, goal)
+
+
+def test_binary_weights_take_the_fewest_edges_above_the_pruning_threshold() -> None:
+    scores = chain_scores(6)
+    scores[0, 3] = scores[3, 5] = 4.5  # weaker than the chain's links but strong enough to survive pruning
+    assert shortest_path(scores, 0, 5, weight="binary").nodes == [0, 3, 5]
+    scores[3, 5] = 3.0  # now pruned: the fewest edges left go through 4
+    assert shortest_path(scores, 0, 5, weight="binary").nodes == [0, 3, 4, 5]
+    assert shortest_path(scores, 0, 5, weight="binary", prune=False).nodes == [0, 5]
+    weights = edge_weights(scores, "binary")
+    assert np.all(np.diag(weights) == np.inf) and np.all(weights[~np.eye(6, dtype=bool)] == 1.0)
