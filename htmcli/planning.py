@@ -194,7 +194,8 @@ def plan_command(
 ) -> None:
     """Plan from a start image to a goal image in the context shown by a context image: hallucinate, build
     the graph (both cached per context), add start and goal, search. Reads a `cvae` and a `connectivity`
-    model; writes `nodes`, `graph` and `plan` artifacts and a PNG strip of the plan beside the plan."""
+    model; writes `nodes`, `graph` and `plan` artifacts, and beside the plan a PNG strip of it and a plan map
+    (the context with every graph node's agent position as a dot and the plan as a line)."""
     session = Session.open(store, json_out, quiet)
     cvae_info = session.resolve(cvae, "cvae")
     model = session.resolve(connectivity, "connectivity", cvae_info.domain)
@@ -241,7 +242,10 @@ def plan_command(
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(png, out)
-    extra = {"strip": str(png), "nodes": nodes.info.id, "graph": graph.info.id}
+    from stages.plan_map import write_plan_map
+
+    plan_map = write_plan_map(outcome.info.path, nodes.info.path, graph.info.path)
+    extra = {"strip": str(png), "map": str(plan_map), "nodes": nodes.info.id, "graph": graph.info.id}
     if gif:
         extra["gif"] = str(write_plan_gif(outcome.info))
     session.emit(outcome, **extra)

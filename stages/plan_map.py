@@ -7,9 +7,13 @@ fractions (row, col) of the image side, so that points from images of any size s
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import cv2
+import h5py
 import numpy as np
 
+from stages.images import save_png
 from stages.plan_scores import block_components
 
 MAP_SIZE = 256
@@ -57,3 +61,20 @@ def draw_plan_map(
     for x, y in waypoints:
         cv2.circle(canvas, (int(x), int(y)), 3, PLAN_COLOUR, -1, cv2.LINE_AA)
     return canvas
+
+
+def map_path(plan_path: Path) -> Path:
+    return plan_path.with_name(f"{plan_path.stem}-map.png")
+
+
+def write_plan_map(plan_path: Path, nodes_path: Path, graph_path: Path) -> Path:
+    """The plan map of a `plan` artifact (no trajectory), beside it."""
+    with h5py.File(plan_path, "r") as f:
+        plan, context = f["images"][()], f["context"][0]
+    with h5py.File(nodes_path, "r") as f:
+        images = f["images"][()]
+    with h5py.File(graph_path, "r") as f:
+        kept = f["kept"][()]
+    out = map_path(plan_path)
+    save_png(out, draw_plan_map(context, agent_points(images[kept]), agent_points(plan), np.zeros((0, 2))))
+    return out

@@ -57,6 +57,8 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
     assert strip is not None and strip.shape[0] == 128 and strip.shape[1] >= 2 * 128
     assert (tmp_path / "strip.png").read_bytes() == Path(plan["strip"]).read_bytes()
     assert Path(plan["gif"]).read_bytes()[:6] == b"GIF89a"
+    plan_map = cv2.imread(plan["map"])
+    assert plan_map is not None and plan_map.shape == (256, 256, 3)
 
     replanned = json.loads(
         htm(
