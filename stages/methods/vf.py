@@ -121,7 +121,7 @@ def foresight_episode(
     def reached() -> bool:
         return domain.distance(episode.states[-1], task.goal) <= limits.threshold
 
-    while episode.steps < limits.max_steps and not reached():
+    while not episode.plans or (episode.steps < limits.max_steps and not reached()):
         obs_small = resize(episode.observations[-1], size)
         obs = to_tensor(obs_small[None], device)
         started = time.perf_counter()

@@ -54,3 +54,30 @@ def test_pixel_mse_is_zero_on_the_goal_and_grows_with_difference() -> None:
     )
     mse = pixel_mse(frames, goal)
     assert mse[0] == 0 and 0 < mse[1] < mse[2]
+
+
+def test_foresight_episode_plans_predicted_frames_and_executes_part_of_them() -> None:
+    from stages.config import ForesightConfig
+    from stages.domains import make_domain
+    from stages.execute import Limits
+    from stages.methods.vf import foresight_episode
+    from stages.tasks import held_out_task
+    from stages.video_net import VideoPredictor
+
+    torch.manual_seed(0)
+    domain = make_domain("wall")
+    model = VideoPredictor(32, (8, 16), domain.action_dim, domain.action_bound, 4).eval()
+    config = ForesightConfig(horizon=6, iterations=2, samples=16, elites=4, act_steps=4)
+    task = held_out_task(domain, "test", 1)
+    limits = Limits(max_steps=10, replan_every=10, threshold=0.01, stall_steps=30)
+    episode = foresight_episode(domain, task, model, pixel_mse, config, limits, np.random.default_rng(0))
+    assert episode.steps == 10 and len(episode.plans) == 3 == len(episode.plan_seconds)  # 4 + 4 + 2 actions
+    assert all(plan.images.shape == (7, 32, 32, 3) for plan in episode.plans)
+    assert np.abs(np.stack(episode.actions)).max() <= domain.action_bound
+    assert set(episode.scores[0]) == {"fidelity", "feasibility", "completeness"}
+
+    at_goal = held_out_task(domain, "test", 1)
+    at_goal = type(at_goal)(at_goal.domain, at_goal.context, at_goal.goal, at_goal.goal)
+    reached = foresight_episode(domain, at_goal, model, pixel_mse, config, limits, np.random.default_rng(0))
+    assert reached.success and reached.steps == 0 and len(reached.plans) == 1
+    domain.close()
