@@ -34,3 +34,10 @@ def test_parse_methods_keeps_order_and_drops_repeats() -> None:
 def test_parse_methods_rejects_unknown_or_empty_lists(text: str) -> None:
     with pytest.raises(HtmError, match="choose from"):
         parse_methods(text)
+
+
+def test_the_methods_option_help_names_every_registered_method() -> None:
+    from htmcli.evaluation import MethodsOpt
+
+    help_text = MethodsOpt.__metadata__[0].help
+    assert all(name in help_text for name in method_names())
