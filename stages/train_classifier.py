@@ -66,13 +66,11 @@ def pair_logits(model: Connectivity, frames: Frames, pairs: Pairs, device: torch
 
 def classifier_step(
     model: Connectivity, frames: Frames, config: ClassifierConfig, device: torch.device
-) -> Callable[[np.random.Generator, float], float]:
-    def step(rng: np.random.Generator, fraction: float) -> float:
+) -> Callable[[np.random.Generator, float], torch.Tensor]:
+    def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         pairs = classifier_pairs(frames, rng, config.batch_size, config.within)
         label = torch.from_numpy(pairs.label).to(device)
-        loss = F.binary_cross_entropy_with_logits(pair_logits(model, frames, pairs, device), label)
-        loss.backward()
-        return float(loss.detach())
+        return F.binary_cross_entropy_with_logits(pair_logits(model, frames, pairs, device).float(), label)
 
     return step
 

@@ -38,12 +38,10 @@ def video_batch(
 
 def video_step(
     model: VideoPredictor, frames: Frames, config: VideoConfig, device: torch.device
-) -> Callable[[np.random.Generator, float], float]:
-    def step(rng: np.random.Generator, fraction: float) -> float:
+) -> Callable[[np.random.Generator, float], torch.Tensor]:
+    def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         first, context, actions, future = video_batch(frames, config.rollout, rng, config.batch_size, device)
-        loss = ((model(first, context, actions) - future) ** 2).flatten(2).sum(2).mean()
-        loss.backward()
-        return float(loss.detach())
+        return ((model(first, context, actions).float() - future) ** 2).flatten(2).sum(2).mean()
 
     return step
 
