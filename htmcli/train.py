@@ -162,6 +162,7 @@ def train_classifier_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    precision: PrecisionOpt = "auto",
 ) -> None:
     """Train SPTM's connectivity classifier with binary cross-entropy: pairs of frames a few steps apart in
     one trajectory against pairs from two trajectories of the same context. Reads a `dataset`; writes a
@@ -171,7 +172,12 @@ def train_classifier_command(
     session = Session.open(store, json_out, quiet)
     data = session.resolve(dataset, "dataset")
     config = preset_config(
-        ClassifierConfig, preset, epochs=epochs, batches_per_epoch=batches_per_epoch, within=within
+        ClassifierConfig,
+        preset,
+        epochs=epochs,
+        batches_per_epoch=batches_per_epoch,
+        within=within,
+        precision=precision,
     )
     from stages.train_classifier import train_classifier
 
@@ -190,6 +196,7 @@ def train_video_command(
     seed: SeedOpt = 0,
     preset: PresetOpt = "quick",
     quiet: QuietOpt = False,
+    precision: PrecisionOpt = "auto",
 ) -> None:
     """Train the action-conditioned video predictor that Visual Foresight plans with. Reads a `dataset`;
     writes a `video` artifact (used by `htm evaluate --methods vf-mse,vf-green`)."""
@@ -198,7 +205,12 @@ def train_video_command(
     session = Session.open(store, json_out, quiet)
     data = session.resolve(dataset, "dataset")
     config = preset_config(
-        VideoConfig, preset, epochs=epochs, batches_per_epoch=batches_per_epoch, rollout=rollout
+        VideoConfig,
+        preset,
+        epochs=epochs,
+        batches_per_epoch=batches_per_epoch,
+        rollout=rollout,
+        precision=precision,
     )
     from stages.train_video import train_video
 

@@ -136,6 +136,9 @@ class ClassifierConfig:
     """Adam learning rate."""
     within: int = 2
     """Positives are pairs of frames 1..within steps apart in the same trajectory (SPTM's h)."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)
@@ -156,6 +159,9 @@ class VideoConfig:
     """Adam learning rate."""
     rollout: int = 10
     """Frames predicted from one observed frame during training, without seeing the true ones."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from artifacts.store import ArtifactInfo, Store
 from stages.config import ClassifierConfig
 from stages.data import Frames, float_images, load_frames
 from stages.nets import Connectivity
+from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import classifier_spec
 from stages.training import model_writer, train
@@ -92,12 +93,15 @@ def train_classifier(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
+    config = resolved(config, device.type)
     spec = classifier_spec(dataset, config, seed)
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size)
         torch.manual_seed(seed)
-        model = Connectivity(config.image_size, config.z_dim, config.channels).to(device)
+        model = prepare(
+            Connectivity(config.image_size, config.z_dim, config.channels).to(device), config.precision
+        )
         result = train(
             model,
             classifier_step(model, frames, config, device),
@@ -107,6 +111,7 @@ def train_classifier(
             seed=seed,
             work_dir=work.work_dir,
             label="train-classifier",
+            precision=config.precision,
         )
         work.resumed = result.resumed_from_epoch > 0
         work.summary = {

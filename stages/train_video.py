@@ -10,6 +10,7 @@ import torch
 from artifacts.store import ArtifactInfo, Store
 from stages.config import VideoConfig
 from stages.data import Frames, float_images, load_frames
+from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import video_spec
 from stages.training import model_writer, train
@@ -63,6 +64,7 @@ def train_video(
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
+    config = resolved(config, device.type)
     spec = video_spec(dataset, config, seed)
 
     def compute(work: Work) -> Writer:
@@ -71,7 +73,8 @@ def train_video(
         torch.manual_seed(seed)
         model = VideoPredictor(
             config.image_size, config.channels, meta["action_dim"], meta["action_bound"], config.latent_dim
-        ).to(device)
+        )
+        prepare(model.to(device), config.precision)
         result = train(
             model,
             video_step(model, frames, config, device),
@@ -81,6 +84,7 @@ def train_video(
             seed=seed,
             work_dir=work.work_dir,
             label="train-video",
+            precision=config.precision,
         )
         work.resumed = result.resumed_from_epoch > 0
         work.summary = {
