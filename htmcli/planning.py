@@ -272,7 +272,9 @@ def plan_command(
     """Plan from a start image to a goal image in the context shown by a context image: hallucinate, build
     the graph (both cached per context), add start and goal, search. Reads a `cvae` and a `connectivity`
     model (or, with `--frames DATASET`, plans over that dataset's frames and needs no context image);
-    writes `nodes`, `graph` and `plan` artifacts and a PNG strip of the plan beside the plan."""
+    writes `nodes`, `graph` and `plan` artifacts and beside the plan a PNG strip of it and, for
+    hallucinated nodes, a plan map (the context with every node's agent position as a dot, the plan as a
+    line)."""
     session = Session.open(store, json_out, quiet)
     if frames is not None:
         data = session.resolve(frames, "dataset")
@@ -323,6 +325,9 @@ def plan_command(
     }
     if context is not None:
         extra["context_ood"] = context_ood(nodes.info, context)
+        from stages.plan_map import write_plan_map
+
+        extra["map"] = str(write_plan_map(outcome.info.path, nodes.info.path, graph.info.path))
     if gif:
         extra["gif"] = str(write_plan_gif(outcome.info))
     session.emit(outcome, **extra)

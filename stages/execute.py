@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import h5py
@@ -67,6 +68,12 @@ class Episode:
     avoided: list[int] = field(default_factory=list)
     """Graph nodes left out of later plans because the controller stalled on them (or on a look-alike),
     in order."""
+    plan_seconds: list[float] = field(default_factory=list)
+    """Wall time of each plan (graph search, or the search over action sequences)."""
+    prepare_seconds: float = 0.0
+    """Wall time spent once per task before the first plan (hallucinating and building the graph)."""
+    graph_images: np.ndarray | None = None
+    """The graph's node images the plans were drawn from, for pictures of the plan; None without a graph."""
 
     @property
     def steps(self) -> int:
@@ -164,7 +171,9 @@ def run_episode(
     episode = Episode([start_full], [task.start.copy()], labels=labels, action_dim=domain.spec.action_dim)
 
     def replan(obs: np.ndarray) -> VisualPlan:
+        started = time.perf_counter()
         plan = planner.plan(obs, goal, avoid=episode.avoided)
+        episode.plan_seconds.append(time.perf_counter() - started)
         episode.plans.append(plan)
         episode.scores.append(vars(domain.plan_scores(plan.images, context, goal)))
         follower.target = 1
@@ -190,12 +199,17 @@ def run_episode(
         episode.states.append(domain.step(action).copy())
         episode.observations.append(domain.render())
         obs = resize(episode.observations[-1], size)
+    score_outcome(episode, domain, task, limits)
+    return episode
+
+
+def score_outcome(episode: Episode, domain: Domain, task: Task, limits: Limits) -> None:
+    """Final and closest distance of a finished episode, and its success at each threshold."""
     distances = [domain.distance(state, task.goal) for state in episode.states]
     episode.final_distance, episode.closest_distance = distances[-1], min(distances)
     episode.success = episode.closest_distance <= limits.threshold
     if limits.tight_threshold is not None:
         episode.success_tight = episode.closest_distance <= limits.tight_threshold
-    return episode
 
 
 def run_tasks(
@@ -211,9 +225,12 @@ def run_tasks(
         for task in tasks:
             domain = domains.setdefault(task.domain, make_domain(task.domain))
             context_image, _, _ = render_task(domain, task)
+            started = time.perf_counter()
             nodes, graph = graph_for_task(store, models, context_image, settings, device)
             planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
+            prepare_seconds = time.perf_counter() - started
             episode = run_episode(domain, task, planner, inverse, settings.execute, device)
+            episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images
             episodes.append(episode)
             advance(success=f"{sum(e.success for e in episodes)}/{len(episodes)}")
     for domain in domains.values():
