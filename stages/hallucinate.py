@@ -17,8 +17,9 @@ from stages.nets import CVAE, to_tensor, to_uint8
 from stages.precision import autocast, prepare, resolved
 from stages.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 
-VERSION = 3
-"""3: the summary holds the context's out-of-distribution score (`context_ood`)."""
+VERSION = 4
+"""4: in bfloat16 the decoder adds the shared context image's share of its last convolutions once.
+3: the summary holds the context's out-of-distribution score (`context_ood`)."""
 
 
 def model_context(context_image: np.ndarray, image_size: int) -> np.ndarray:

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 LOGVAR_RANGE = (-8.0, 4.0)
 
@@ -62,10 +63,29 @@ class ContextDecoder(nn.Module):
         )
 
     def forward(self, z: torch.Tensor, h_context: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """`context`: one image per sample (B, 3, H, W), or one shared by all of them (1, 3, H, W)."""
         x = self.fc(torch.cat([z, h_context], dim=1)).view(-1, self.widths[0], self.side, self.side)
-        x = self.out(torch.cat([self.up(x), context], dim=1))
-        alpha, colour = torch.sigmoid(x[:, :1]), torch.sigmoid(x[:, 1:])
+        x = self.up(x)
+        mix, act, paint = self.out
+        if len(context) == 1 < len(x) and x.dtype != torch.float32:
+            y = self._mix_shared_context(mix, x, context)
+        else:
+            y = mix(torch.cat([x, context.expand(len(x), -1, -1, -1)], dim=1))
+        y = paint(act(y))
+        alpha, colour = torch.sigmoid(y[:, :1]), torch.sigmoid(y[:, 1:])
         return alpha * colour + (1 - alpha) * context
+
+    @staticmethod
+    def _mix_shared_context(mix: nn.Module, x: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """The first output convolution over (features, context) with the context's share computed once.
+
+        The same sum as convolving the concatenation, in another order, so it is used only in reduced
+        precision, where rounding already differs; float32 keeps the concatenation's exact arithmetic.
+        """
+        assert isinstance(mix, nn.Conv2d)
+        features = x.shape[1]
+        shared = F.conv2d(context, mix.weight[:, features:], mix.bias, padding=mix.padding)
+        return F.conv2d(x, mix.weight[:, :features], None, padding=mix.padding) + shared
 
 
 class CVAE(nn.Module):
@@ -108,7 +128,7 @@ class CVAE(nn.Module):
         p_logvar = p_logvar.clamp(*LOGVAR_RANGE)
         noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
         z = p_mu + noise * (0.5 * p_logvar).exp()
-        return self.decoder(z, h.expand(n, -1), context.expand(n, -1, -1, -1))
+        return self.decoder(z, h.expand(n, -1), context)
 
     @torch.no_grad()
     def reconstruct(self, images: torch.Tensor, contexts: torch.Tensor) -> torch.Tensor:
@@ -123,7 +143,8 @@ class CVAE(nn.Module):
         """
         n = len(images)
         h = self.context_encoder(context).expand(n, -1)
-        recon = self._decode_posterior_mean(images, context.expand(n, -1, -1, -1), h).float()
+        q_mu, _ = self.posterior(torch.cat([images, context.expand(n, -1, -1, -1)], dim=1)).chunk(2, dim=1)
+        recon = self.decoder(q_mu, h, context).float()
         return ((recon - images) ** 2).flatten(1).sum(1)
 
     def _decode_posterior_mean(
