@@ -21,6 +21,7 @@ from stages.domains.arm.scene import (
 from stages.domains.arm.spec import SPEC
 from stages.domains.base import PlanScores, TaskLabels
 from stages.domains.json_fields import read_pair
+from stages.domains.mujoco_scene import CameraRenderer, view_option
 
 STEP = 0.03
 """Metres the hand's mocap body moves per unit of action on each axis (actions lie in [-1, 1]^2)."""
@@ -62,17 +63,9 @@ class ArmDomain:
         self._block = self.model.body("block").id
         self._block_qpos = int(self.model.joint("block").qposadr[0])
         self._grasp = self.model.equality("grasp").id
-        self._camera = mujoco.MjvCamera()
-        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self._camera.fixedcamid = self.model.camera("view").id
-        self._with_block = mujoco.MjvOption()
-        self._with_block.sitegroup[:] = 0
-        self._with_block.geomgroup[BLOCK_GROUP] = 1
-        self._without_block = mujoco.MjvOption()
-        self._without_block.sitegroup[:] = 0
-        for group in (BLOCK_GROUP, *ROBOT_GROUPS):
-            self._without_block.geomgroup[group] = 0
-        self._renderer: mujoco.Renderer | None = None
+        self._view = CameraRenderer(self.model, "view", SPEC.image_size)
+        self._with_block = view_option(show_groups=[BLOCK_GROUP], sites=False)
+        self._without_block = view_option(hide_groups=[BLOCK_GROUP, *ROBOT_GROUPS], sites=False)
         self._mocap_xy = HOME[:2].copy()
         self.reset(np.zeros(0, np.float32), np.array([0.0, 0.45, 0.2, 0.75], np.float32))
 
@@ -234,27 +227,11 @@ class ArmDomain:
     # rendering
 
     def render(self) -> np.ndarray:
-        return self._render(self._with_block)
+        return self._view.render(self.data, self._with_block)
 
     def render_context(self) -> np.ndarray:
         """The table and the wall alone, the same whatever the state (the environment never changes)."""
-        return self._render(self._without_block)
-
-    def _render(self, option: mujoco.MjvOption) -> np.ndarray:
-        renderer = self._get_renderer()
-        renderer.update_scene(self.data, self._camera, option)
-        return renderer.render()
-
-    def _get_renderer(self) -> mujoco.Renderer:
-        if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, SPEC.image_size, SPEC.image_size)
-            for flag in (
-                mujoco.mjtRndFlag.mjRND_SHADOW,
-                mujoco.mjtRndFlag.mjRND_REFLECTION,
-                mujoco.mjtRndFlag.mjRND_SKYBOX,
-            ):
-                self._renderer.scene.flags[flag] = False
-        return self._renderer
+        return self._view.render(self.data, self._without_block)
 
     # task files
 
@@ -277,6 +254,4 @@ class ArmDomain:
         return np.concatenate([read_pair(data, "hand_xy"), read_pair(data, "block_xy")]).astype(np.float32)
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._view.close()

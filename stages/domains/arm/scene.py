@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 
 from stages.domains.arm.assets import sawyer_assets
+from stages.domains.mujoco_scene import visual_xml
 
 TABLE_CENTRE = np.array([0.0, 0.6])
 TABLE_HALF = np.array([0.45, 0.35])
@@ -72,10 +73,7 @@ def scene_xml(assets: Path) -> str:
   <compiler meshdir="{assets / "sawyer_xyz"}" angle="radian"/>
   <option timestep="0.0025"/>
   <include file="{base / "xyz_base_dependencies.xml"}"/>
-  <visual>
-    <quality offsamples="0"/>
-    <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6" specular="0 0 0"/>
-  </visual>
+{visual_xml(ambient=0.4, diffuse=0.6)}
   <worldbody>
     <camera name="view" pos="{_vec(position)}" xyaxes="{_vec(right)} {_vec(up)}"
             projection="orthographic" fovy="{CAMERA_VIEW_HEIGHT}"/>

@@ -15,6 +15,7 @@ import numpy as np
 
 from stages.domains.insertion.geometry import CELL, TABLE_HALF, WALL_SEGMENTS
 from stages.domains.insertion.shapes import MAX_CELLS, centred
+from stages.domains.mujoco_scene import RED, CameraRenderer, top_down_table_xml, view_option
 
 TIMESTEP = 0.002
 PUSH_SECONDS = 0.2
@@ -58,28 +59,11 @@ def _rim_geoms() -> str:
     )
 
 
-XML = f"""
-<mujoco model="insertion">
-  <option timestep="{TIMESTEP}" gravity="0 0 0" integrator="implicitfast">
-    <flag midphase="disable"/>
-  </option>
-  <default>
-    <geom solref="{2 * TIMESTEP} 1" solimp="0.99 0.999 0.0005"/>
-  </default>
-  <visual>
-    <quality offsamples="0"/>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.65 0.65 0.65" specular="0 0 0"/>
-  </visual>
-  <asset>
-    <material name="table" rgba="0.85 0.85 0.85 1" specular="0" shininess="0" reflectance="0"/>
-    <material name="shape" rgba="{BLUE}" specular="0" shininess="0" reflectance="0"/>
-    <material name="wall" rgba="0.8 0 0 1" specular="0" shininess="0" reflectance="0"/>
-  </asset>
-  <worldbody>
-    <camera name="top" pos="0 0 2" mode="fixed" projection="orthographic" fovy="{2 * TABLE_HALF}"/>
-    <geom name="table" type="box" size="{TABLE_HALF} {TABLE_HALF} 0.01" pos="0 0 -0.01"
-          material="table" contype="0" conaffinity="0"/>
-    {_wall_geoms()}
+XML = top_down_table_xml(
+    "insertion",
+    TABLE_HALF,
+    {"shape": BLUE, "wall": RED},
+    f"""    {_wall_geoms()}
     {_rim_geoms()}
     <body name="shape" pos="0 0 {CELL / 2}">
       <joint name="x" type="slide" axis="1 0 0" damping="{LINEAR_DAMPING}"/>
@@ -87,10 +71,15 @@ XML = f"""
       <joint name="yaw" type="hinge" axis="0 0 1" damping="{ANGULAR_DAMPING}"/>
       <inertial pos="0 0 0" mass="{CELL_MASS}" diaginertia="1e-6 1e-6 1e-6"/>
       {_cell_geoms()}
-    </body>
-  </worldbody>
-</mujoco>
-"""
+    </body>""",
+    options=f"""  <option timestep="{TIMESTEP}" gravity="0 0 0" integrator="implicitfast">
+    <flag midphase="disable"/>
+  </option>
+  <default>
+    <geom solref="{2 * TIMESTEP} 1" solimp="0.99 0.999 0.0005"/>
+  </default>
+""",
+)
 
 
 class Scene:
@@ -99,17 +88,12 @@ class Scene:
     def __init__(self, image_size: int) -> None:
         self.model = mujoco.MjModel.from_xml_string(XML)
         self.data = mujoco.MjData(self.model)
-        self.image_size = image_size
         self._body = self.model.body("shape").id
         self._cell_ids = np.array([self.model.geom(f"cell{i}").id for i in range(MAX_CELLS)])
         self.model.geom_sameframe[self._cell_ids] = 0
         self._wall_ids = {self.model.geom(f"wall{i}").id for i in range(len(WALL_SEGMENTS))}
-        self._camera = mujoco.MjvCamera()
-        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self._camera.fixedcamid = self.model.camera("top").id
-        self._option = mujoco.MjvOption()
-        self._option.geomgroup[HIDDEN_GROUP] = 0
-        self._renderer: mujoco.Renderer | None = None
+        self._view = CameraRenderer(self.model, "top", image_size)
+        self._option = view_option(hide_groups=[HIDDEN_GROUP])
         self.offsets = np.zeros((1, 2))
         self.set_shape(np.zeros((1, 2), np.int64))
 
@@ -176,22 +160,7 @@ class Scene:
         return max([0.0, *depths])
 
     def render(self) -> np.ndarray:
-        renderer = self._get_renderer()
-        renderer.update_scene(self.data, self._camera, self._option)
-        return renderer.render()
-
-    def _get_renderer(self) -> mujoco.Renderer:
-        if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, self.image_size, self.image_size)
-            for flag in (
-                mujoco.mjtRndFlag.mjRND_SHADOW,
-                mujoco.mjtRndFlag.mjRND_REFLECTION,
-                mujoco.mjtRndFlag.mjRND_SKYBOX,
-            ):
-                self._renderer.scene.flags[flag] = False
-        return self._renderer
+        return self._view.render(self.data, self._option)
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._view.close()

@@ -9,6 +9,7 @@ import numpy as np
 
 from stages.domains.base import PlanScores, TaskLabels
 from stages.domains.json_fields import read_pair
+from stages.domains.mujoco_scene import AGENT_GROUP, CameraRenderer, block_scene_xml, table_pixel, view_option
 from stages.domains.obstacle import geometry as geo
 from stages.domains.obstacle.scores import score_plan
 from stages.domains.obstacle.spec import SPEC
@@ -22,31 +23,9 @@ _LINK_BODIES = "\n".join(
     for i in range(3)
 )
 
-_XML = f"""
-<mujoco model="obstacle">
-  <visual>
-    <quality offsamples="0"/>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.65 0.65 0.65" specular="0 0 0"/>
-  </visual>
-  <asset>
-    <material name="table" rgba="0.85 0.85 0.85 1" specular="0" shininess="0" reflectance="0"/>
-    <material name="block" rgba="0 0.8 0 1" specular="0" shininess="0" reflectance="0"/>
-    <material name="obstacle" rgba="0.8 0 0 1" specular="0" shininess="0" reflectance="0"/>
-  </asset>
-  <worldbody>
-    <camera name="top" pos="0 0 2" mode="fixed" projection="orthographic" fovy="{2 * geo.TABLE_HALF}"/>
-    <geom name="table" type="box" size="{geo.TABLE_HALF} {geo.TABLE_HALF} 0.01" pos="0 0 -0.01"
-          material="table" contype="0" conaffinity="0" group="0"/>
-{_LINK_BODIES}
-    <body name="block" pos="0 0 {geo.BLOCK_HALF}">
-      <joint name="x" type="slide" axis="1 0 0"/>
-      <joint name="y" type="slide" axis="0 1 0"/>
-      <geom name="block" type="box" size="{geo.BLOCK_HALF} {geo.BLOCK_HALF} {geo.BLOCK_HALF}" material="block"
-            contype="1" conaffinity="1" margin="0" group="1"/>
-    </body>
-  </worldbody>
-</mujoco>
-"""
+_XML = block_scene_xml(
+    "obstacle", geo.TABLE_HALF, geo.BLOCK_HALF, obstacle="obstacle", obstacle_bodies=_LINK_BODIES
+)
 
 _LIE_FLAT = np.array([np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0])
 """Quarter turn about y: a capsule's axis (local z) onto x."""
@@ -72,13 +51,9 @@ class ObstacleDomain:
         self._link_geoms = [self.model.geom(f"link{i}").id for i in range(3)]
         self._link_mocaps = [int(self.model.body(f"link{i}").mocapid[0]) for i in range(3)]
         self._block_qpos = [self.model.joint(axis).qposadr[0] for axis in ("x", "y")]
-        self._camera = mujoco.MjvCamera()
-        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self._camera.fixedcamid = self.model.camera("top").id
-        self._with_block = mujoco.MjvOption()
-        self._without_block = mujoco.MjvOption()
-        self._without_block.geomgroup[1] = 0
-        self._renderer: mujoco.Renderer | None = None
+        self._view = CameraRenderer(self.model, "top", SPEC.image_size)
+        self._with_block = view_option()
+        self._without_block = view_option(hide_groups=[AGENT_GROUP])
         self._context = DEFAULT_CONTEXT.copy()
         self._state = np.array([geo.STATE_LIMIT, geo.STATE_LIMIT], np.float32)
         self._place_links()
@@ -181,33 +156,13 @@ class ObstacleDomain:
 
     def world_to_pixel(self, xy: np.ndarray) -> np.ndarray:
         """Float (row, col) image coordinates, pixel centres at integers, of world points (..., 2)."""
-        xy = np.asarray(xy, np.float64)
-        row = (geo.TABLE_HALF - xy[..., 1]) / self.metres_per_pixel - 0.5
-        col = (xy[..., 0] + geo.TABLE_HALF) / self.metres_per_pixel - 0.5
-        return np.stack([row, col], axis=-1)
+        return table_pixel(xy, geo.TABLE_HALF, self.metres_per_pixel)
 
     def render(self) -> np.ndarray:
-        return self._render(self._with_block)
+        return self._view.render(self.data, self._with_block)
 
     def render_context(self) -> np.ndarray:
-        return self._render(self._without_block)
-
-    def _render(self, option: mujoco.MjvOption) -> np.ndarray:
-        renderer = self._get_renderer()
-        renderer.update_scene(self.data, self._camera, option)
-        return renderer.render()
-
-    def _get_renderer(self) -> mujoco.Renderer:
-        if self._renderer is None:
-            size = self.spec.image_size
-            self._renderer = mujoco.Renderer(self.model, size, size)
-            for flag in (
-                mujoco.mjtRndFlag.mjRND_SHADOW,
-                mujoco.mjtRndFlag.mjRND_REFLECTION,
-                mujoco.mjtRndFlag.mjRND_SKYBOX,
-            ):
-                self._renderer.scene.flags[flag] = False
-        return self._renderer
+        return self._view.render(self.data, self._without_block)
 
     def distance(self, state: np.ndarray, goal: np.ndarray) -> float:
         gap = np.asarray(state, np.float64) - np.asarray(goal, np.float64)
@@ -246,6 +201,4 @@ class ObstacleDomain:
         return read_pair(data, "block_xy")
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._view.close()

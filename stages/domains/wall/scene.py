@@ -9,6 +9,7 @@ import numpy as np
 
 from stages.domains.base import PlanScores, TaskLabels
 from stages.domains.json_fields import read_pair
+from stages.domains.mujoco_scene import AGENT_GROUP, CameraRenderer, block_scene_xml, table_pixel, view_option
 from stages.domains.wall.geometry import (
     BLOCK_HALF,
     CONTEXT_HIGH,
@@ -25,34 +26,16 @@ from stages.domains.wall.scores import score_plan
 from stages.domains.wall.spec import SPEC
 from stages.domains.wall.tasks import is_blocked, sample_task
 
-_XML = f"""
-<mujoco model="wall">
-  <visual>
-    <quality offsamples="0"/>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.65 0.65 0.65" specular="0 0 0"/>
-  </visual>
-  <asset>
-    <material name="table" rgba="0.85 0.85 0.85 1" specular="0" shininess="0" reflectance="0"/>
-    <material name="block" rgba="0 0.8 0 1" specular="0" shininess="0" reflectance="0"/>
-    <material name="wall" rgba="0.8 0 0 1" specular="0" shininess="0" reflectance="0"/>
-  </asset>
-  <worldbody>
-    <camera name="top" pos="0 0 2" mode="fixed" projection="orthographic" fovy="{2 * TABLE_HALF}"/>
-    <geom name="table" type="box" size="{TABLE_HALF} {TABLE_HALF} 0.01" pos="0 0 -0.01"
-          material="table" contype="0" conaffinity="0" group="0"/>
-    <body name="wall" mocap="true" pos="0 0 {BLOCK_HALF}">
+_XML = block_scene_xml(
+    "wall",
+    TABLE_HALF,
+    BLOCK_HALF,
+    obstacle="wall",
+    obstacle_bodies=f"""    <body name="wall" mocap="true" pos="0 0 {BLOCK_HALF}">
       <geom name="wall" type="box" size="{WALL_HALF[0]} {WALL_HALF[1]} {BLOCK_HALF}" material="wall"
             contype="1" conaffinity="1" margin="0" group="0"/>
-    </body>
-    <body name="block" pos="0 0 {BLOCK_HALF}">
-      <joint name="x" type="slide" axis="1 0 0"/>
-      <joint name="y" type="slide" axis="0 1 0"/>
-      <geom name="block" type="box" size="{BLOCK_HALF} {BLOCK_HALF} {BLOCK_HALF}" material="block"
-            contype="1" conaffinity="1" margin="0" group="1"/>
-    </body>
-  </worldbody>
-</mujoco>
-"""
+    </body>""",
+)
 
 
 class WallDomain:
@@ -67,13 +50,9 @@ class WallDomain:
         self._block_geom = self.model.geom("block").id
         self._wall_geom = self.model.geom("wall").id
         self._block_qpos = [self.model.joint(axis).qposadr[0] for axis in ("x", "y")]
-        self._camera = mujoco.MjvCamera()
-        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self._camera.fixedcamid = self.model.camera("top").id
-        self._with_block = mujoco.MjvOption()
-        self._without_block = mujoco.MjvOption()
-        self._without_block.geomgroup[1] = 0
-        self._renderer: mujoco.Renderer | None = None
+        self._view = CameraRenderer(self.model, "top", SPEC.image_size)
+        self._with_block = view_option()
+        self._without_block = view_option(hide_groups=[AGENT_GROUP])
         self._context = np.zeros(2, np.float32)
         self._state = np.array([-0.5, 0.0], np.float32)
         self._sync()
@@ -169,32 +148,13 @@ class WallDomain:
 
     def world_to_pixel(self, xy: np.ndarray) -> np.ndarray:
         """Float (row, col) image coordinates, pixel centres at integers, of world points (..., 2)."""
-        xy = np.asarray(xy, np.float64)
-        row = (TABLE_HALF - xy[..., 1]) / self.metres_per_pixel - 0.5
-        col = (xy[..., 0] + TABLE_HALF) / self.metres_per_pixel - 0.5
-        return np.stack([row, col], axis=-1)
+        return table_pixel(xy, TABLE_HALF, self.metres_per_pixel)
 
     def render(self) -> np.ndarray:
-        return self._render(self._with_block)
+        return self._view.render(self.data, self._with_block)
 
     def render_context(self) -> np.ndarray:
-        return self._render(self._without_block)
-
-    def _render(self, option: mujoco.MjvOption) -> np.ndarray:
-        renderer = self._get_renderer()
-        renderer.update_scene(self.data, self._camera, option)
-        return renderer.render()
-
-    def _get_renderer(self) -> mujoco.Renderer:
-        if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, self.spec.image_size, self.spec.image_size)
-            for flag in (
-                mujoco.mjtRndFlag.mjRND_SHADOW,
-                mujoco.mjtRndFlag.mjRND_REFLECTION,
-                mujoco.mjtRndFlag.mjRND_SKYBOX,
-            ):
-                self._renderer.scene.flags[flag] = False
-        return self._renderer
+        return self._view.render(self.data, self._without_block)
 
     def distance(self, state: np.ndarray, goal: np.ndarray) -> float:
         gap = np.asarray(state, np.float64) - np.asarray(goal, np.float64)
@@ -216,6 +176,4 @@ class WallDomain:
         return read_pair(data, "block_xy")
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._view.close()
