@@ -20,6 +20,7 @@ from stages.domains.arm.scene import (
 )
 from stages.domains.arm.spec import SPEC
 from stages.domains.base import PlanScores, TaskLabels
+from stages.domains.boxes import segment_hits_box
 from stages.domains.json_fields import read_pair
 from stages.domains.mujoco_scene import CameraRenderer, view_option
 
@@ -177,7 +178,7 @@ class ArmDomain:
         return bool(
             geometry.wall_side(a) != geometry.wall_side(b)
             and float(np.hypot(*(a - b))) >= TASK_MIN_DISTANCE
-            and geometry.segment_hits_box(a, b, geometry.WALL_CENTRE, geometry.BLOCK_KEEP_OUT_HALF)
+            and segment_hits_box(a, b, geometry.WALL_CENTRE, geometry.BLOCK_KEEP_OUT_HALF)
         )
 
     # simulation

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from stages.domains.arm.scene import BLOCK_HALF, TABLE_CENTRE, WALL_CENTRE, WALL_HALF
+from stages.domains.boxes import segment_hits_box
 
 WORKSPACE_LOW = TABLE_CENTRE - np.array([0.38, 0.27])
 WORKSPACE_HIGH = TABLE_CENTRE + np.array([0.38, 0.27])
@@ -58,23 +59,6 @@ def _slide_axis(position: np.ndarray, axis: int, move: float) -> float:
     if not in_workspace(target) or hand_blocked(target):
         return old
     return float(target[axis])
-
-
-def segment_hits_box(start: np.ndarray, end: np.ndarray, centre: np.ndarray, half: np.ndarray) -> bool:
-    """Whether the segment from ``start`` to ``end`` passes through the open axis-aligned box."""
-    start, end = np.asarray(start, np.float64), np.asarray(end, np.float64)
-    low, high = 0.0, 1.0
-    delta = end - start
-    for axis in range(2):
-        lo_face = centre[axis] - half[axis] - start[axis]
-        hi_face = centre[axis] + half[axis] - start[axis]
-        if delta[axis] == 0.0:
-            if not lo_face < 0.0 < hi_face:
-                return False
-            continue
-        t0, t1 = sorted((lo_face / delta[axis], hi_face / delta[axis]))
-        low, high = max(low, t0), min(high, t1)
-    return low < high
 
 
 def through_wall(start: np.ndarray, end: np.ndarray) -> bool:

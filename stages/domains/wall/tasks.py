@@ -6,7 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from stages.domains.wall.geometry import INFLATED_HALF, MAX_TRIES, segment_hits_box
+from stages.domains.boxes import segment_hits_box
+from stages.domains.wall.geometry import INFLATED_HALF, MAX_TRIES
 
 if TYPE_CHECKING:
     from stages.domains.wall.scene import WallDomain

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from stages.domains import domain_names, domain_spec, make_domain
+from stages.domains.boxes import segment_hits_box
 from stages.domains.segmentation import SceneGeometry
-from stages.domains.wall.geometry import INFLATED_HALF, STATE_LIMIT, overlaps, segment_hits_box
+from stages.domains.wall.geometry import INFLATED_HALF, STATE_LIMIT, overlaps
 from stages.domains.wall.scene import WallDomain
 from stages.domains.wall.scores import geometry
 from stages.domains.wall.tasks import sample_task
