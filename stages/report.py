@@ -20,7 +20,7 @@ import h5py
 
 from artifacts.h5io import read_json_attr
 from artifacts.store import ArtifactInfo
-from stages.scores import mean_interval, with_interval
+from stages.scores import UNIT_RANGE, mean_interval, with_interval
 
 PAPER_SUCCESS: dict[str, dict[str, float]] = {
     "wall": {"htm": 0.95, "sptm": 0.55, "vf-mse": 0.25, "vf-green": 0.90, "inverse": 0.20},
@@ -92,7 +92,8 @@ def pooled(evaluations: list[Evaluation]) -> dict[str, dict[str, Any]]:
         row: dict[str, Any] = {"seeds": len(seeds), "tasks": sum(int(s.get("tasks", 0)) for s in seeds)}
         for key, _ in COLUMNS:
             values = [float(s[key]) for s in seeds if s.get(key) is not None]
-            row |= with_interval(key, mean_interval(values))
+            limits = (0.0, 1.0) if key in UNIT_RANGE else None
+            row |= with_interval(key, mean_interval(values, limits))
         table[name] = row
     return table
 

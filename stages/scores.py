@@ -15,9 +15,12 @@ if TYPE_CHECKING:
 Z_95 = float(stats.norm.ppf(0.975))
 
 
-def mean_interval(values: Sequence[float]) -> tuple[float, float, float]:
-    """(mean, low, high): Student's t interval at 95% over the finite values; the bounds are NaN with fewer
-    than two values, and everything is NaN with none."""
+def mean_interval(
+    values: Sequence[float], limits: tuple[float, float] | None = None
+) -> tuple[float, float, float]:
+    """(mean, low, high): Student's t interval at 95% over the finite values, cut to `limits` (the range the
+    values can take, e.g. (0, 1) for rates); the bounds are NaN with fewer than two values, and everything
+    is NaN with none."""
     finite = np.asarray([v for v in values if math.isfinite(v)], np.float64)
     if finite.size == 0:
         return math.nan, math.nan, math.nan
@@ -25,7 +28,8 @@ def mean_interval(values: Sequence[float]) -> tuple[float, float, float]:
     if finite.size < 2:
         return mean, math.nan, math.nan
     half = float(stats.t.ppf(0.975, finite.size - 1)) * float(finite.std(ddof=1)) / math.sqrt(finite.size)
-    return mean, mean - half, mean + half
+    low, high = limits if limits is not None else (-math.inf, math.inf)
+    return mean, max(low, mean - half), min(high, mean + half)
 
 
 def proportion_interval(successes: int, trials: int) -> tuple[float, float, float]:
@@ -47,6 +51,8 @@ def with_interval(name: str, interval: tuple[float, float, float], digits: int =
 
 
 PLAN_SCORES = ("fidelity", "feasibility", "completeness")
+UNIT_RANGE = ("success_rate", *PLAN_SCORES)
+"""Scores that are fractions, whose intervals stay inside [0, 1]."""
 
 
 def method_summary(episodes: Sequence[Episode]) -> dict[str, object]:

@@ -57,3 +57,10 @@ def test_method_summary_has_every_score_with_its_interval() -> None:
     for name in ("success_rate", "final_distance", "steps", "fidelity", "feasibility", "completeness"):
         assert f"{name}_ci95" in summary
     assert summary["feasibility_ci95"] == [0.5, 0.5]
+
+
+def test_mean_interval_of_rates_stays_inside_their_range() -> None:
+    mean, low, high = mean_interval([1.0, 0.9, 1.0], (0.0, 1.0))
+    assert mean == pytest.approx(0.9667, abs=1e-4)
+    assert high == 1.0 and 0.8 < low < mean
+    assert mean_interval([1.0, 0.9, 1.0])[2] > 1.0
