@@ -39,7 +39,7 @@ def test_several_evaluations_pool_into_means_over_seeds_with_intervals() -> None
     assert table["htm"]["success_rate"] == pytest.approx(0.9)
     low, high = table["htm"]["success_rate_ci95"]
     half = 4.302652729911275 * 0.1 / 3**0.5  # t(0.975, 2) x s / sqrt(3), s = 0.1
-    assert (low, high) == pytest.approx((0.9 - half, 0.9 + half), abs=1e-4)
+    assert (low, high) == pytest.approx((0.9 - half, 1.0), abs=1e-4)  # 0.9 + half is cut at 1
     assert table["vf-mse"]["final_distance"] is None  # no seed had it
 
 
