@@ -12,41 +12,19 @@ import typer
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo
+from htmcli.fields import STAGE, Common, Overrides, with_options
 from htmcli.options import (
     ConnectivityRef,
     CvaeRef,
-    DeviceOpt,
     DomainOpt,
-    ForceOpt,
     FramesRef,
     InverseRef,
-    JsonOpt,
-    PrecisionOpt,
-    PresetOpt,
-    QuietOpt,
-    SeedOpt,
-    StoreOpt,
     WorkersOpt,
     at_least,
     ref_option,
 )
-from htmcli.planning import (
-    AvoidAlike,
-    AvoidStalled,
-    Lookahead,
-    MaxSteps,
-    Prune,
-    ReachMargin,
-    RejectImplausible,
-    ReplanEvery,
-    Samples,
-    Slack,
-    Threshold,
-    Weight,
-    planning_settings,
-    resolve_models,
-)
-from htmcli.session import Session, checked_domain, device
+from htmcli.planning import EXECUTE_OPTIONS, planning_settings, resolve_models
+from htmcli.session import Session, checked_domain
 from stages import progress
 from stages.config import EvaluateConfig, field_help, preset_config
 from stages.pipeline import Pipeline, cached_run, run_pipeline
@@ -82,6 +60,7 @@ Tasks = Annotated[
 ]
 
 
+@with_options(STAGE, EXECUTE_OPTIONS)
 def evaluate_command(
     domain: DomainOpt = "wall",
     task_file: TaskFile = None,
@@ -95,38 +74,21 @@ def evaluate_command(
     classifier: ClassifierRef = None,
     video: VideoRef = None,
     report: ReportOpt = None,
-    samples: Samples = None,
-    weight: Weight = None,
-    reject_implausible: RejectImplausible = None,
-    prune: Prune = None,
-    slack: Slack = None,
-    max_steps: MaxSteps = None,
-    replan_every: ReplanEvery = None,
-    threshold: Threshold = None,
-    lookahead: Lookahead = None,
-    reach_margin: ReachMargin = None,
-    avoid_stalled: AvoidStalled = None,
-    avoid_alike: AvoidAlike = None,
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
-    force: ForceOpt = False,
-    device_name: DeviceOpt = "auto",
-    seed: SeedOpt = 0,
-    preset: PresetOpt = "quick",
-    quiet: QuietOpt = False,
-    precision: PrecisionOpt = "auto",
+    *,
+    overrides: Overrides,
+    common: Common,
 ) -> None:
     """Run planning methods (HTM by default) on held-out tasks (or a task file) and report per method the
     success rate, final distance, steps, plan fidelity, feasibility and completeness and seconds per plan,
     with 95% confidence intervals. Reads the three models (and a `classifier` or `video` model for the
     methods that use one); writes one `evaluation`, and with --report a page comparing the methods."""
-    session = Session.open(store, json_out, quiet)
-    dev = device(device_name)
+    session = common.session()
+    dev = common.device()
     from stages.methods import get_method, parse_methods
 
-    chosen = [get_method(name).configured(preset) for name in parse_methods(methods)]
+    chosen = [get_method(name).configured(common.preset) for name in parse_methods(methods)]
     needs = {need for method in chosen for need in method.needs}
-    config = preset_config(EvaluateConfig, preset, checked_domain(domain), n_tasks=tasks)
+    config = preset_config(EvaluateConfig, common.preset, checked_domain(domain), n_tasks=tasks)
     if task_file:
         task_list = read_tasks(task_file)
     else:
@@ -140,27 +102,10 @@ def evaluate_command(
         classifier=optional_model(session, classifier, "classifier", domain_name, needs),
         video=optional_model(session, video, "video", domain_name, needs),
     )
-    settings = planning_settings(
-        preset,
-        task_list[0].domain,
-        seed,
-        n_samples=samples,
-        weight=weight,
-        reject_implausible=reject_implausible,
-        prune=prune,
-        prune_slack=slack,
-        max_steps=max_steps,
-        replan_every=replan_every,
-        threshold=threshold,
-        lookahead=lookahead,
-        reach_margin=reach_margin,
-        avoid_stalled=avoid_stalled,
-        avoid_alike=avoid_alike,
-        precision=resolve_precision(precision, dev.type),
-    )
+    settings = planning_settings(common, task_list[0].domain, overrides, dev.type)
     from stages.evaluate import evaluate
 
-    outcome = evaluate(session.store, task_list, models, settings, dev, force, chosen)
+    outcome = evaluate(session.store, task_list, models, settings, dev, common.force, chosen)
     extra = {}
     if report is not None:
         from stages.report import write_report
@@ -183,19 +128,19 @@ def optional_model(
     return session.resolve(ref, kind, domain)
 
 
+@with_options(("store", "json_out", "quiet"))
 def report_command(
     evaluations: Annotated[
         list[str], typer.Argument(help="Evaluation artifacts (paths or ids) of the same methods and tasks.")
     ],
     out: Annotated[Path, typer.Option("--out", help="Folder for index.html and its pictures.")],
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
-    quiet: QuietOpt = False,
+    *,
+    common: Common,
 ) -> None:
     """Write the comparison page of one or more evaluations (e.g. one per seed: the table then shows means
     over seeds with their 95% intervals). Reads `evaluation` artifacts; writes index.html, success.png,
     results.md and results.json into --out."""
-    session = Session.open(store, json_out, quiet)
+    session = common.session()
     infos = [session.resolve(ref, "evaluation") for ref in evaluations]
     from stages.report import write_report
 
@@ -203,31 +148,27 @@ def report_command(
     session.emit_data({"report": str(index), "evaluations": [i.id for i in infos]}, str(index))
 
 
+@with_options(STAGE)
 def run_command(
     domain: DomainOpt = "wall",
     tasks: Tasks = None,
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
-    force: ForceOpt = False,
-    device_name: DeviceOpt = "auto",
-    seed: SeedOpt = 0,
-    preset: PresetOpt = "quick",
-    quiet: QuietOpt = False,
-    precision: PrecisionOpt = "auto",
+    *,
+    common: Common,
     workers: WorkersOpt = None,
 ) -> None:
     """Run every stage in order (collect, train-cvae unless the domain plans over its dataset's frames,
     train-cpc, train-inverse, then evaluate on held-out tasks), reusing cached artifacts. Prints the
     evaluation; `--json` adds every stage's result."""
-    session = Session.open(store, json_out, quiet)
+    session = common.session()
     started = time.perf_counter()
     if workers is not None and workers < 1:
         raise HtmError(f"--workers must be at least 1, got {workers}")
-    dev = device(device_name)
-    pipeline = Pipeline.of(domain, preset, seed, tasks, resolve_precision(precision, dev.type))
-    outcomes = None if force else cached_run(session.store, pipeline)
+    dev = common.device()
+    precision = resolve_precision(common.precision, dev.type)
+    pipeline = Pipeline.of(domain, common.preset, common.seed, tasks, precision)
+    outcomes = None if common.force else cached_run(session.store, pipeline)
     if outcomes is None:
-        outcomes = run_pipeline(session.store, pipeline, dev, force, workers)
+        outcomes = run_pipeline(session.store, pipeline, dev, common.force, workers)
     else:
         progress.log("run: every stage is cached")
     evaluation = outcomes["evaluate"]

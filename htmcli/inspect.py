@@ -11,7 +11,7 @@ from rich.table import Table
 
 from artifacts.errors import HtmError
 from artifacts.store import KINDS, ArtifactInfo
-from htmcli.options import JsonOpt, StoreOpt
+from htmcli.fields import Common, with_options
 from htmcli.session import Session
 
 
@@ -35,17 +35,18 @@ def _row(info: ArtifactInfo) -> dict[str, object]:
     }
 
 
+@with_options(("store", "json_out"))
 def ls_command(
     kind: Annotated[str | None, typer.Option(help=f"Only this kind: {', '.join(KINDS)}.")] = None,
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
+    *,
+    common: Common,
 ) -> None:
     """List the artifacts in the store, newest first: kind, id, domain, created, size and inputs."""
-    session = Session.open(store, json_out, quiet=False)
+    session = common.session()
     if kind is not None and kind not in KINDS:
         raise HtmError(f"unknown kind {kind!r}; choose one of {', '.join(KINDS)}")
     infos = session.store.list_artifacts(kind)
-    if json_out:
+    if common.json_out:
         print(json.dumps({"store": str(session.store.root.resolve()), "artifacts": [_row(i) for i in infos]}))
         return
     table = Table("kind", "id", "domain", "created", "size", "inputs", box=None)
@@ -57,16 +58,17 @@ def ls_command(
     Console(width=200).print(table)
 
 
+@with_options(("store", "json_out"))
 def show_command(
     ref: Annotated[str, typer.Argument(help="An artifact: a path to its .h5 or its id.")],
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
+    *,
+    common: Common,
 ) -> None:
     """Print one artifact's metadata and its lineage: the chain of inputs down to the dataset."""
-    session = Session.open(store, json_out, quiet=False)
+    session = common.session()
     info = session.store.resolve(ref, kind=_kind_of(session, ref))
     lineage = session.store.lineage(info)
-    if json_out:
+    if common.json_out:
         print(
             json.dumps(
                 {

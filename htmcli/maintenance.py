@@ -12,35 +12,38 @@ from artifacts.errors import HtmError
 from artifacts.store import KINDS, Store
 from artifacts.tidy import dependents, gc_plan, path_size, remove_artifact, remove_path, store_size
 from artifacts.verify import Report, artifact_paths, verify_artifact
+from htmcli.fields import Common, with_options
 from htmcli.inspect import human_size
-from htmcli.options import JsonOpt, QuietOpt, StoreOpt, at_least
+from htmcli.options import at_least
 from htmcli.session import Session
 from stages import progress
 
+STORE_OPTIONS = ("store", "json_out", "quiet")
 
-def existing_store(store: Path | None, json_out: bool, quiet: bool) -> Session:
-    session = Session.open(store, json_out, quiet)
+
+def existing_store(common: Common) -> Session:
+    session = common.session()
     if not session.store.root.is_dir():
         raise HtmError(f"there is no store at {session.store.root}; pass --store DIR or set HTM_STORE")
     return session
 
 
+@with_options(STORE_OPTIONS)
 def verify_command(
     ids: Annotated[
         list[str] | None, typer.Argument(help="Artifacts to check (ids or .h5 paths); none: every one.")
     ] = None,
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
-    quiet: QuietOpt = False,
+    *,
+    common: Common,
 ) -> None:
     """Check artifacts: their root attributes, the checksums of every dataset (read in full) and that every
     input of their lineage is in the store. Prints one line per damaged or orphaned artifact; exits 1 when
     any is damaged. Reads the store; changes nothing."""
-    session = existing_store(store, json_out, quiet)
+    session = existing_store(common)
     paths = [_artifact_path(session.store, ref) for ref in ids] if ids else artifact_paths(session.store)
     reports = [verify_artifact(session.store, path) for path in paths]
     damaged = [r for r in reports if r.damaged]
-    if json_out:
+    if common.json_out:
         print(json.dumps(_verify_json(session.store, reports)))
     else:
         for report in reports:
@@ -86,6 +89,7 @@ def _verify_json(store: Store, reports: list[Report]) -> dict[str, object]:
     }
 
 
+@with_options(STORE_OPTIONS)
 def gc_command(
     keep_last: Annotated[
         int,
@@ -95,15 +99,14 @@ def gc_command(
         ),
     ] = 1,
     dry_run: Annotated[bool, typer.Option("--dry-run", help="Only print what would be removed.")] = False,
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
-    quiet: QuietOpt = False,
+    *,
+    common: Common,
 ) -> None:
     """Remove what nothing kept depends on. Keeps every dataset and trained network, the newest N of each
     result kind (evaluation, execution, plan) and every artifact a kept one was made from; removes the rest
     (older results, nodes and graphs no kept artifact names), leftover partial files and the partial work of
     finished stages. Waits for running stages (it holds the store's lock). Prints what it removed."""
-    session = existing_store(store, json_out, quiet)
+    session = existing_store(common)
     with session.store.exclusive():
         before = store_size(session.store)
         plan = gc_plan(session.store, keep_last)
@@ -111,7 +114,7 @@ def gc_command(
         for info in plan.remove:
             size = sum(path_size(p) for p in session.store.artifact_files(info))
             freed += size if dry_run else remove_artifact(session.store, info)
-            if not json_out:
+            if not common.json_out:
                 print(f"{'would remove' if dry_run else 'removed'} {info.id} ({human_size(size)})")
         for path in plan.stale:
             freed += path_size(path) if dry_run else remove_path(path)
@@ -128,7 +131,7 @@ def gc_command(
         "bytes_after": after,
         "freed_bytes": freed,
     }
-    if json_out:
+    if common.json_out:
         print(json.dumps(payload))
         return
     verb = "would free" if dry_run else "freed"
@@ -142,18 +145,18 @@ def gc_command(
         progress.log(f"left {len(plan.unreadable)} unreadable files alone; see `htm verify`")
 
 
+@with_options(STORE_OPTIONS)
 def rm_command(
     ref: Annotated[str, typer.Argument(help="The artifact: its id or a path to its .h5.")],
     force: Annotated[
         bool, typer.Option("--force", help="Remove it even though other artifacts were made from it.")
     ] = False,
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
-    quiet: QuietOpt = False,
+    *,
+    common: Common,
 ) -> None:
     """Remove one artifact and the files beside it. Refuses when other artifacts were made from it, unless
     --force (they are then orphaned: `htm verify` lists them). Waits for running stages."""
-    session = existing_store(store, json_out, quiet)
+    session = existing_store(common)
     with session.store.exclusive():
         info = session.store.resolve(ref, _artifact_path(session.store, ref).parent.name)
         users = dependents(session.store, info)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import shutil
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, TypeVar
 
 import h5py
 import numpy as np
@@ -13,31 +13,15 @@ import typer
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo
-from htmcli.options import (
-    AllowStretchOpt,
-    ConnectivityRef,
-    CvaeRef,
-    DeviceOpt,
-    ForceOpt,
-    FramesRef,
-    InverseRef,
-    JsonOpt,
-    NodesRef,
-    PrecisionOpt,
-    PresetOpt,
-    QuietOpt,
-    SeedOpt,
-    StoreOpt,
-    at_least,
-)
-from htmcli.session import Session, device
+from htmcli.fields import STAGE, Common, ConfigOption, Overrides, config_options, with_options
+from htmcli.options import AllowStretchOpt, ConnectivityRef, CvaeRef, FramesRef, InverseRef, NodesRef
+from htmcli.session import Session
 from stages import progress
 from stages.config import (
     ExecuteConfig,
     GraphConfig,
     HallucinateConfig,
     PlanConfig,
-    field_help,
     preset_config,
 )
 from stages.domains import domain_spec
@@ -49,46 +33,30 @@ from stages.tasks import read_tasks
 
 C = TypeVar("C")
 ImagePath = Annotated[Path, typer.Option(help="A PNG or JPEG image.")]
-Samples = Annotated[
-    int | None,
-    typer.Option(
-        "--samples", help=field_help(HallucinateConfig, "n_samples"), callback=at_least(1, "--samples")
+SAMPLES = ConfigOption(HallucinateConfig, "n_samples", 1, flag="--samples")
+GRAPH_OPTIONS = (
+    ConfigOption(GraphConfig, "weight"),
+    ConfigOption(GraphConfig, "reject_implausible", flag="--reject-implausible/--keep-implausible"),
+)
+PLAN_OPTIONS = (
+    SAMPLES,
+    *GRAPH_OPTIONS,
+    ConfigOption(PlanConfig, "prune"),
+    ConfigOption(PlanConfig, "prune_slack", flag="--slack"),
+)
+EXECUTE_OPTIONS = (
+    *PLAN_OPTIONS,
+    *config_options(
+        ExecuteConfig,
+        max_steps=0,
+        replan_every=0,
+        threshold=0,
+        lookahead=0,
+        reach_margin=None,
+        avoid_stalled=None,
+        avoid_alike=None,
     ),
-]
-Weight = Annotated[str | None, typer.Option(help=field_help(GraphConfig, "weight"))]
-Prune = Annotated[bool | None, typer.Option(help=field_help(PlanConfig, "prune"))]
-RejectImplausible = Annotated[
-    bool | None,
-    typer.Option(
-        "--reject-implausible/--keep-implausible", help=field_help(GraphConfig, "reject_implausible")
-    ),
-]
-Slack = Annotated[float | None, typer.Option("--slack", help=field_help(PlanConfig, "prune_slack"))]
-MaxSteps = Annotated[
-    int | None,
-    typer.Option(help=field_help(ExecuteConfig, "max_steps"), callback=at_least(0, "--max-steps")),
-]
-ReplanEvery = Annotated[
-    int | None,
-    typer.Option(help=field_help(ExecuteConfig, "replan_every"), callback=at_least(0, "--replan-every")),
-]
-Threshold = Annotated[
-    float | None,
-    typer.Option(help=field_help(ExecuteConfig, "threshold"), callback=at_least(0, "--threshold")),
-]
-Lookahead = Annotated[
-    int | None,
-    typer.Option(help=field_help(ExecuteConfig, "lookahead"), callback=at_least(0, "--lookahead")),
-]
-ReachMargin = Annotated[float | None, typer.Option(help=field_help(ExecuteConfig, "reach_margin"))]
-AvoidStalled = Annotated[
-    bool | None,
-    typer.Option("--avoid-stalled/--no-avoid-stalled", help=field_help(ExecuteConfig, "avoid_stalled")),
-]
-AvoidAlike = Annotated[
-    bool | None,
-    typer.Option("--avoid-alike/--no-avoid-alike", help=field_help(ExecuteConfig, "avoid_alike")),
-]
+)
 
 
 def check_weight(weight: str | None) -> None:
@@ -96,24 +64,27 @@ def check_weight(weight: str | None) -> None:
         raise HtmError(f"unknown --weight {weight!r}; choose one of {', '.join(WEIGHTS)}")
 
 
-def planning_settings(preset: str, domain: str, seed: int, **overrides: Any) -> PlanningSettings:
-    """The preset's planning and execution settings for a domain; each override goes to the config that has
-    the field."""
-    check_weight(overrides.get("weight"))
-    slack = overrides.get("prune_slack")
+def planning_settings(
+    common: Common, domain: str, overrides: Overrides, device_type: str
+) -> PlanningSettings:
+    """The preset's planning and execution settings for a domain, at the precision chosen for the device;
+    each override goes to the config that has the field."""
+    values = {**overrides, "precision": resolve_precision(common.precision, device_type)}
+    check_weight(values.get("weight"))
+    slack = values.get("prune_slack")
     if slack is not None and not 0 < slack <= 1:
         raise HtmError(f"--slack must lie in (0, 1], got {slack}")
 
     def config(cls: type[C]) -> C:
         names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-        return preset_config(cls, preset, domain, **{k: v for k, v in overrides.items() if k in names})
+        return preset_config(cls, common.preset, domain, **{k: v for k, v in values.items() if k in names})
 
     return PlanningSettings(
         hallucinate=config(HallucinateConfig),
         graph=config(GraphConfig),
         plan=config(PlanConfig),
         execute=config(ExecuteConfig),
-        seed=seed,
+        seed=common.seed,
     )
 
 
@@ -134,31 +105,26 @@ def context_ood(nodes: ArtifactInfo, context: Path) -> dict[str, float] | None:
     return score
 
 
+@with_options(STAGE, (SAMPLES,))
 def hallucinate_command(
     context: ImagePath,
     cvae: CvaeRef = None,
-    samples: Samples = None,
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
-    force: ForceOpt = False,
-    device_name: DeviceOpt = "auto",
-    seed: SeedOpt = 0,
-    preset: PresetOpt = "quick",
-    quiet: QuietOpt = False,
-    precision: PrecisionOpt = "auto",
+    *,
+    overrides: Overrides,
+    common: Common,
     allow_stretch: AllowStretchOpt = False,
 ) -> None:
     """Sample N images of possible states in a new context from the CVAE. Reads a `cvae` and the context
     image; writes a `nodes` artifact and a PNG contact sheet of the samples beside it."""
-    session = Session.open(store, json_out, quiet)
+    session = common.session()
     cvae_info = session.resolve(cvae, "cvae")
     image = domain_image(context, "context", cvae_info.domain, allow_stretch)
     config = preset_config(
-        HallucinateConfig, preset, cvae_info.domain, n_samples=samples, precision=precision
+        HallucinateConfig, common.preset, cvae_info.domain, **overrides, precision=common.precision
     )
     from stages.hallucinate import hallucinate
 
-    outcome = hallucinate(session.store, cvae_info, image, config, seed, device(device_name), force)
+    outcome = hallucinate(session.store, cvae_info, image, config, common.seed, common.device(), common.force)
     sheet = outcome.info.path.with_suffix(".png")
     with h5py.File(outcome.info.path, "r") as f:
         save_png(sheet, contact_sheet(f["images"][()]))
@@ -166,6 +132,11 @@ def hallucinate_command(
     session.emit(outcome, sheet=str(sheet))
 
 
+@with_options(
+    ("store", "json_out", "force", "device_name", "seed", "preset", "quiet"),
+    GRAPH_OPTIONS,
+    help_for={"seed": "Which frames --frames draws; otherwise the graph is deterministic."},
+)
 def build_graph_command(
     nodes: NodesRef = None,
     frames: FramesRef = None,
@@ -174,37 +145,27 @@ def build_graph_command(
         typer.Option("--count", help="Frames drawn as the graph's nodes with --frames."),
     ] = None,
     connectivity: ConnectivityRef = None,
-    weight: Weight = None,
-    reject_implausible: RejectImplausible = None,
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
-    force: ForceOpt = False,
-    device_name: DeviceOpt = "auto",
-    seed: Annotated[
-        int, typer.Option("--seed", help="Which frames --frames draws; otherwise the graph is deterministic.")
-    ] = 0,
-    preset: PresetOpt = "quick",
-    quiet: QuietOpt = False,
+    *,
+    overrides: Overrides,
+    common: Common,
 ) -> None:
     """Embed every node once and score all N x N transitions as one matrix product. Reads `nodes` (or
     `--frames DATASET`: --count frames drawn with --seed become the nodes) and a `connectivity` model;
     writes a `graph` artifact (embeddings, log scores, edge weights) and a PNG contact sheet of the samples
     it left out as implausible beside it."""
-    session = Session.open(store, json_out, quiet)
-    check_weight(weight)
+    session = common.session()
+    check_weight(overrides["weight"])
     if frames is not None and nodes is not None:
         raise HtmError("pass either --nodes or --frames, not both")
     if frames is not None:
-        nodes_info = frames_as_nodes(session, frames, connectivity, count, seed, preset, force)
+        nodes_info = frames_as_nodes(session, frames, connectivity, count, common)
     else:
         nodes_info = session.resolve(nodes, "nodes")
     model = session.resolve(connectivity, "connectivity", nodes_info.domain)
-    config = preset_config(
-        GraphConfig, preset, nodes_info.domain, weight=weight, reject_implausible=reject_implausible
-    )
+    config = preset_config(GraphConfig, common.preset, nodes_info.domain, **overrides)
     from stages.build_graph import build_graph
 
-    outcome = build_graph(session.store, nodes_info, model, config, device(device_name), force)
+    outcome = build_graph(session.store, nodes_info, model, config, common.device(), common.force)
     session.emit(outcome, rejected_sheet=rejected_sheet(outcome.info.path, nodes_info.path))
 
 
@@ -213,18 +174,16 @@ def frames_as_nodes(
     frames: str,
     connectivity: str | None,
     count: int | None,
-    seed: int,
-    preset: str,
-    force: bool,
+    common: Common,
 ) -> ArtifactInfo:
-    """A `nodes` artifact of dataset frames at the connectivity model's image size."""
+    """A `nodes` artifact of dataset frames, drawn with the seed, at the connectivity model's image size."""
     data = session.resolve(frames, "dataset")
     model = session.resolve(connectivity, "connectivity", data.domain)
-    n = preset_config(HallucinateConfig, preset, data.domain, n_samples=count).n_samples
+    n = preset_config(HallucinateConfig, common.preset, data.domain, n_samples=count).n_samples
     from stages.frame_nodes import frame_nodes
 
     size = int(model.params["image_size"])
-    return frame_nodes(session.store, data, n, seed, size, force).info
+    return frame_nodes(session.store, data, n, common.seed, size, common.force).info
 
 
 def rejected_sheet(graph_path: Path, nodes_path: Path) -> str | None:
@@ -241,6 +200,7 @@ def rejected_sheet(graph_path: Path, nodes_path: Path) -> str | None:
     return str(sheet)
 
 
+@with_options(STAGE, PLAN_OPTIONS)
 def plan_command(
     start: ImagePath,
     goal: ImagePath,
@@ -250,23 +210,13 @@ def plan_command(
     cvae: CvaeRef = None,
     frames: FramesRef = None,
     connectivity: ConnectivityRef = None,
-    samples: Samples = None,
-    weight: Weight = None,
-    reject_implausible: RejectImplausible = None,
-    prune: Prune = None,
-    slack: Slack = None,
+    *,
+    overrides: Overrides,
     out: Annotated[Path | None, typer.Option(help="Also copy the plan's PNG strip to this file.")] = None,
     gif: Annotated[
         bool, typer.Option("--gif", help="Also write the plan as an animated GIF beside it.")
     ] = False,
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
-    force: ForceOpt = False,
-    device_name: DeviceOpt = "auto",
-    seed: SeedOpt = 0,
-    preset: PresetOpt = "quick",
-    quiet: QuietOpt = False,
-    precision: PrecisionOpt = "auto",
+    common: Common,
     allow_stretch: AllowStretchOpt = False,
 ) -> None:
     """Plan from a start image to a goal image in the context shown by a context image: hallucinate, build
@@ -275,7 +225,7 @@ def plan_command(
     writes `nodes`, `graph` and `plan` artifacts and beside the plan a PNG strip of it and, for
     hallucinated nodes, a plan map (the context with every node's agent position as a dot, the plan as a
     line)."""
-    session = Session.open(store, json_out, quiet)
+    session = common.session()
     if frames is not None:
         data = session.resolve(frames, "dataset")
         domain, model = data.domain, session.resolve(connectivity, "connectivity", data.domain)
@@ -288,21 +238,11 @@ def plan_command(
         models = Models(cvae_info, model, None)
     roles = [("start", start), ("goal", goal)] + ([("context", context)] if context is not None else [])
     images = {role: domain_image(p, role, domain, allow_stretch) for role, p in roles}
-    dev = device(device_name)
-    settings = planning_settings(
-        preset,
-        domain,
-        seed,
-        n_samples=samples,
-        weight=weight,
-        reject_implausible=reject_implausible,
-        prune=prune,
-        prune_slack=slack,
-        precision=resolve_precision(precision, dev.type),
-    )
+    dev = common.device()
+    settings = planning_settings(common, domain, overrides, dev.type)
     from stages.plan import graph_for_task, plan_stage, strip_path, write_plan_gif
 
-    nodes, graph = graph_for_task(session.store, models, images.get("context"), settings, dev, force)
+    nodes, graph = graph_for_task(session.store, models, images.get("context"), settings, dev, common.force)
     outcome = plan_stage(
         session.store,
         nodes.info,
@@ -312,7 +252,7 @@ def plan_command(
         images["goal"],
         settings.plan,
         dev,
-        force,
+        common.force,
     )
     png = strip_path(outcome.info)
     if out is not None:
@@ -333,61 +273,28 @@ def plan_command(
     session.emit(outcome, **extra)
 
 
+@with_options(STAGE, EXECUTE_OPTIONS)
 def execute_command(
     task: Annotated[Path, typer.Option(help="Task file: one JSON task, or one JSON object per line.")],
     cvae: CvaeRef = None,
     connectivity: ConnectivityRef = None,
     inverse: InverseRef = None,
     frames: FramesRef = None,
-    samples: Samples = None,
-    weight: Weight = None,
-    reject_implausible: RejectImplausible = None,
-    prune: Prune = None,
-    slack: Slack = None,
-    max_steps: MaxSteps = None,
-    replan_every: ReplanEvery = None,
-    threshold: Threshold = None,
-    lookahead: Lookahead = None,
-    reach_margin: ReachMargin = None,
-    avoid_stalled: AvoidStalled = None,
-    avoid_alike: AvoidAlike = None,
-    store: StoreOpt = None,
-    json_out: JsonOpt = False,
-    force: ForceOpt = False,
-    device_name: DeviceOpt = "auto",
-    seed: SeedOpt = 0,
-    preset: PresetOpt = "quick",
-    quiet: QuietOpt = False,
-    precision: PrecisionOpt = "auto",
+    *,
+    overrides: Overrides,
+    common: Common,
 ) -> None:
     """Plan and follow the plan in the simulator, closed loop: the inverse model drives towards the waypoint,
     which advances as the energy model judges it reached; replans every r steps and when stuck. Reads the
     three models; writes an `execution` artifact, an MP4 of each trajectory and a PNG of its first plan."""
-    session = Session.open(store, json_out, quiet)
-    dev = device(device_name)
+    session = common.session()
+    dev = common.device()
     tasks = read_tasks(task)
     models = resolve_models(session, cvae, connectivity, inverse, tasks[0].domain, frames)
-    settings = planning_settings(
-        preset,
-        tasks[0].domain,
-        seed,
-        n_samples=samples,
-        weight=weight,
-        reject_implausible=reject_implausible,
-        prune=prune,
-        prune_slack=slack,
-        max_steps=max_steps,
-        replan_every=replan_every,
-        threshold=threshold,
-        lookahead=lookahead,
-        reach_margin=reach_margin,
-        avoid_stalled=avoid_stalled,
-        avoid_alike=avoid_alike,
-        precision=resolve_precision(precision, dev.type),
-    )
+    settings = planning_settings(common, tasks[0].domain, overrides, dev.type)
     from stages.execute import execute, media_paths
 
-    outcome = execute(session.store, tasks, models, settings, dev, force)
+    outcome = execute(session.store, tasks, models, settings, dev, common.force)
     video, plan_png = media_paths(outcome.info, 0)
     session.emit(outcome, video=video, plan_strip=plan_png)
 
