@@ -7,6 +7,8 @@ chunk fails to read (and `htm verify` finds it); images and large arrays (graph 
 from __future__ import annotations
 
 import json
+import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import h5py
@@ -25,28 +27,56 @@ CHUNK_BYTES = 1 << 20
 def storage_options(data: np.ndarray, chunks: tuple[int, ...] | None = None, compress: bool = False) -> dict:
     """create_dataset keywords: chunked with checksums (and compressed when asked), where HDF5 allows it
     (not for scalars, empty arrays or variable-length strings)."""
-    if data.ndim == 0 or data.size == 0 or data.dtype.kind == "O":
+    return _storage_options(data.shape, data.dtype, chunks, compress)
+
+
+def _storage_options(
+    shape: tuple[int, ...], dtype: np.dtype, chunks: tuple[int, ...] | None, compress: bool
+) -> dict:
+    if not shape or 0 in shape or dtype.kind == "O":
         return {}
-    options: dict[str, Any] = {"chunks": chunks or _row_chunks(data), "fletcher32": True}
+    options: dict[str, Any] = {"chunks": chunks or _row_chunks(shape, dtype), "fletcher32": True}
     if compress:
-        options |= {"compression": "lzf", "shuffle": data.dtype.kind == "f"}
+        options |= {"compression": "lzf", "shuffle": dtype.kind == "f"}
     return options
 
 
-def _row_chunks(data: np.ndarray) -> tuple[int, ...]:
+def _row_chunks(shape: tuple[int, ...], dtype: np.dtype) -> tuple[int, ...]:
     """Chunks of whole rows (along the first axis), about CHUNK_BYTES each: few chunks, fast full reads."""
-    row_bytes = max(data[:1].nbytes, 1)
-    return (max(1, min(len(data), CHUNK_BYTES // row_bytes)), *data.shape[1:])
+    row_bytes = max(math.prod(shape[1:]) * dtype.itemsize, 1)
+    return (max(1, min(shape[0], CHUNK_BYTES // row_bytes)), *shape[1:])
+
+
+def _image_options(shape: tuple[int, ...], dtype: np.dtype) -> dict:
+    """Images are chunked a few frames at a time and compressed."""
+    if dtype != np.uint8 or shape[-1:] != (3,):
+        raise ValueError(f"images must be uint8 (..., H, W, 3), got {dtype} {shape}")
+    lead = shape[:-3]
+    chunk_lead = tuple(1 for _ in lead[:-1]) + ((min(lead[-1], 32),) if lead else ())
+    return _storage_options(shape, dtype, chunk_lead + shape[-3:], compress=True)
 
 
 def write_images(group: h5py.Group, name: str, images: np.ndarray) -> None:
     """uint8 (..., H, W, 3) RGB, chunked a few frames at a time and compressed."""
-    if images.dtype != np.uint8 or images.shape[-1] != 3:
-        raise ValueError(f"images must be uint8 (..., H, W, 3), got {images.dtype} {images.shape}")
-    lead = images.shape[:-3]
-    chunk_lead = tuple(1 for _ in lead[:-1]) + ((min(lead[-1], 32),) if lead else ())
-    chunks = chunk_lead + images.shape[-3:]
-    group.create_dataset(name, data=images, **storage_options(images, chunks, compress=True))
+    group.create_dataset(name, data=images, **_image_options(images.shape, images.dtype))
+
+
+def create_images(group: h5py.Group, name: str, shape: tuple[int, ...]) -> h5py.Dataset:
+    """An empty images dataset stored as `write_images` stores one of that shape, to be filled in parts."""
+    dtype = np.dtype(np.uint8)
+    return group.create_dataset(name, shape, dtype, **_image_options(shape, dtype))
+
+
+def _as_stored(data: np.ndarray) -> np.ndarray:
+    """Floating-point data as float32; magnitudes beyond its range become +-inf."""
+    if data.dtype.kind != "f":
+        return data
+    with np.errstate(over="ignore"):
+        return data.astype(np.float32)
+
+
+def _compressed(shape: tuple[int, ...], dtype: np.dtype, compress: bool | None) -> bool:
+    return math.prod(shape) * dtype.itemsize >= COMPRESS_FROM_BYTES if compress is None else compress
 
 
 def write_array(group: h5py.Group, name: str, array: np.ndarray, compress: bool | None = None) -> None:
@@ -55,13 +85,40 @@ def write_array(group: h5py.Group, name: str, array: np.ndarray, compress: bool 
     `compress` None compresses arrays of COMPRESS_FROM_BYTES or more; False keeps an array that is read on a
     latency-critical path uncompressed.
     """
-    data = np.asarray(array)
-    if data.dtype.kind == "f":
-        with np.errstate(over="ignore"):
-            data = data.astype(np.float32)
-    if compress is None:
-        compress = data.nbytes >= COMPRESS_FROM_BYTES
-    group.create_dataset(name, data=data, **storage_options(data, compress=compress))
+    data = _as_stored(np.asarray(array))
+    options = _storage_options(data.shape, data.dtype, None, _compressed(data.shape, data.dtype, compress))
+    group.create_dataset(name, data=data, **options)
+
+
+def create_array(
+    group: h5py.Group, name: str, shape: tuple[int, ...], dtype: np.dtype, compress: bool | None = None
+) -> h5py.Dataset:
+    """An empty dataset stored as `write_array` stores an array of that shape and dtype, to be filled in
+    parts (with `fill_rows`)."""
+    stored = np.dtype(np.float32) if dtype.kind == "f" else np.dtype(dtype)
+    options = _storage_options(shape, stored, None, _compressed(shape, stored, compress))
+    return group.create_dataset(name, shape, stored, **options)
+
+
+def fill_rows(dataset: h5py.Dataset, row: Callable[[int], np.ndarray]) -> None:
+    """Fill a dataset along its first axis, row i with `row(i)`, one chunk's rows at a time: each chunk is
+    written once and whole, and only its rows are in memory."""
+    step = dataset.chunks[0] if dataset.chunks else max(len(dataset), 1)
+    for start in range(0, len(dataset), step):
+        stop = min(start + step, len(dataset))
+        dataset[start:stop] = _as_stored(np.stack([row(i) for i in range(start, stop)]))
+
+
+def stored_chunks(dataset: h5py.Dataset) -> list[tuple[tuple[int, ...], int, bytes]]:
+    """(offset, filter mask, stored bytes) of every chunk of a dataset, by offset: how it lies in the file."""
+    if dataset.chunks is None:
+        return []
+    chunks = []
+    for i in range(dataset.id.get_num_chunks()):
+        offset = dataset.id.get_chunk_info(i).chunk_offset
+        mask, data = dataset.id.read_direct_chunk(offset)
+        chunks.append((offset, mask, bytes(data)))
+    return sorted(chunks)
 
 
 def write_json_attr(node: h5py.Group | h5py.Dataset, name: str, value: Any) -> None:

@@ -9,12 +9,13 @@ import sys
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from artifacts.h5io import write_array, write_images, write_json_attr
+from artifacts.h5io import create_array, create_images, fill_rows, write_json_attr
 from artifacts.store import Store
 from stages import progress
 from stages.config import CollectConfig
@@ -65,9 +66,10 @@ def _save_context(path: Path, data: ContextData) -> None:
     os.replace(tmp, path)
 
 
-def _load_context(path: Path) -> ContextData:
-    with np.load(path) as f:
-        return ContextData(**{name: f[name] for name in f.files})
+def _load_member(files: list[Path], name: str, index: int) -> np.ndarray:
+    """One array of a saved context (its others stay on disk)."""
+    with np.load(files[index]) as f:
+        return f[name]
 
 
 def default_workers() -> int:
@@ -95,11 +97,11 @@ def collect(
         with progress.bar("collect", len(pending)) as advance:
             for _ in _collect_contexts(domain_name, config, seed, work.work_dir, pending, workers):
                 advance()
-        parts = [_load_context(_context_file(work.work_dir, i)) for i in range(config.n_contexts)]
+        files = [_context_file(work.work_dir, i) for i in range(config.n_contexts)]
         metadata = domain_metadata(domain_spec(domain_name))
-        n_frames = sum(p.observations.shape[0] * p.observations.shape[1] for p in parts)
-        work.summary = {"domain": domain_name, "contexts": config.n_contexts, "frames": int(n_frames)}
-        return lambda f: _write_dataset(f, parts, metadata)
+        n_frames = config.n_contexts * config.n_trajectories * (config.trajectory_length + 1)
+        work.summary = {"domain": domain_name, "contexts": config.n_contexts, "frames": n_frames}
+        return lambda f: _write_dataset(f, files, metadata)
 
     return run_stage(store, spec, compute, force=force)
 
@@ -179,11 +181,22 @@ def domain_metadata(spec: DomainSpec) -> dict[str, object]:
     }
 
 
-def _write_dataset(f: h5py.File, parts: list[ContextData], metadata: dict[str, object]) -> None:
+_DATASET_LAYOUT = (
+    ("observations", "observations", True),
+    ("actions", "actions", False),
+    ("states", "states", False),
+    ("contexts/images", "context_image", True),
+    ("contexts/params", "context", False),
+)
+"""(dataset name, ContextData field, whether it holds images) in the order they are written."""
+
+
+def _write_dataset(f: h5py.File, files: list[Path], metadata: dict[str, object]) -> None:
+    """Each dataset stacks one array of every saved context; it is created at its full size and filled a
+    few contexts at a time, so that no more than a chunk's worth of contexts is in memory."""
     write_json_attr(f, "domain_metadata", metadata)
-    write_images(f, "observations", np.stack([p.observations for p in parts]))
-    write_array(f, "actions", np.stack([p.actions for p in parts]))
-    write_array(f, "states", np.stack([p.states for p in parts]))
-    contexts = f.create_group("contexts")
-    write_images(contexts, "images", np.stack([p.context_image for p in parts]))
-    write_array(contexts, "params", np.stack([p.context for p in parts]))
+    for name, field, images in _DATASET_LAYOUT:
+        first = _load_member(files, field, 0)
+        shape = (len(files), *first.shape)
+        dataset = create_images(f, name, shape) if images else create_array(f, name, shape, first.dtype)
+        fill_rows(dataset, partial(_load_member, files, field))

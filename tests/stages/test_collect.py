@@ -1,8 +1,17 @@
 import h5py
 import numpy as np
+import pytest
 
+from artifacts.h5io import stored_chunks, write_array, write_images, write_json_attr
 from artifacts.store import Store
-from stages.collect import _context_file, _save_context, collect, collect_context
+from stages.collect import (
+    _context_file,
+    _save_context,
+    _write_dataset,
+    collect,
+    collect_context,
+    domain_metadata,
+)
 from stages.config import CollectConfig, preset_config
 from stages.domains import make_domain
 from stages.domains.obstacle.geometry import overlaps_many
@@ -76,3 +85,35 @@ def test_no_obstacle_frame_has_the_block_inside_the_chain(store: Store) -> None:
     moved = np.linalg.norm(states[:, :, -1] - states[:, :, 0], axis=-1)
     assert np.median(moved) > 0.1
     domain.close()
+
+
+@pytest.mark.parametrize("domain_name", ["wall", "obstacle"])
+def test_writing_context_by_context_stores_what_stacking_every_context_stores(tmp_path, domain_name) -> None:
+    config = preset_config(CollectConfig, "tiny", domain_name)
+    domain = make_domain(domain_name)
+    files = [tmp_path / f"context-{i}.npz" for i in range(config.n_contexts)]
+    for i, path in enumerate(files):
+        _save_context(path, collect_context(domain, config, context_rng(0, i)))
+    domain.close()
+    metadata = domain_metadata(domain.spec)
+    with h5py.File(tmp_path / "parts.h5", "w") as f:
+        _write_dataset(f, files, metadata)
+    parts = []
+    for path in files:
+        with np.load(path) as saved:
+            parts.append({name: saved[name] for name in saved.files})
+    stacked = lambda name: np.stack([p[name] for p in parts])  # noqa: E731
+    with h5py.File(tmp_path / "stacked.h5", "w") as f:
+        write_json_attr(f, "domain_metadata", metadata)
+        write_images(f, "observations", stacked("observations"))
+        write_array(f, "actions", stacked("actions"))
+        write_array(f, "states", stacked("states"))
+        write_images(f.create_group("contexts"), "images", stacked("context_image"))
+        write_array(f["contexts"], "params", stacked("context"))
+    with h5py.File(tmp_path / "parts.h5", "r") as a, h5py.File(tmp_path / "stacked.h5", "r") as b:
+        assert dict(a.attrs) == dict(b.attrs)
+        names = ("observations", "actions", "states", "contexts/images", "contexts/params")
+        for name in names:
+            assert a[name].dtype == b[name].dtype and np.array_equal(a[name][()], b[name][()]), name
+            assert a[name].chunks == b[name].chunks and a[name].compression == b[name].compression, name
+            assert stored_chunks(a[name]) == stored_chunks(b[name]), name
