@@ -143,14 +143,15 @@ class CVAE(nn.Module):
         """
         n = len(images)
         h = self.context_encoder(context).expand(n, -1)
-        q_mu, _ = self.posterior(torch.cat([images, context.expand(n, -1, -1, -1)], dim=1)).chunk(2, dim=1)
-        recon = self.decoder(q_mu, h, context).float()
+        recon = self._decode_posterior_mean(images, context, h).float()
         return ((recon - images) ** 2).flatten(1).sum(1)
 
     def _decode_posterior_mean(
         self, images: torch.Tensor, contexts: torch.Tensor, h: torch.Tensor
     ) -> torch.Tensor:
-        q_mu, _ = self.posterior(torch.cat([images, contexts], dim=1)).chunk(2, dim=1)
+        """`contexts`: one per image (B, 3, H, W), or one shared by all of them (1, 3, H, W)."""
+        per_image = contexts.expand(len(images), -1, -1, -1)
+        q_mu, _ = self.posterior(torch.cat([images, per_image], dim=1)).chunk(2, dim=1)
         return self.decoder(q_mu, h, contexts)
 
     @torch.no_grad()
