@@ -55,7 +55,9 @@ EXECUTE_OPTIONS = (
         reach_margin=None,
         avoid_stalled=None,
         avoid_alike=None,
+        densify_after=0,
     ),
+    ConfigOption(ExecuteConfig, "densify_factor", 1, strictly=True),
 )
 
 

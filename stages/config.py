@@ -228,6 +228,12 @@ class ExecuteConfig:
     avoid_alike: bool = True
     """With avoid_stalled, also leave out every node the energy model links both ways to the stalled
     waypoint at the plan's edge threshold (its look-alikes), so that one stall clears that place."""
+    densify_after: int = 2
+    """At this many stalls in one episode the graph is too sparse where the block is: hallucinate
+    densify_factor times as many nodes and plan over the denser graph from then on (once per episode; 0
+    never)."""
+    densify_factor: float = 2.0
+    """How many times the preset's number of nodes the denser graph has."""
 
 
 @dataclass(frozen=True)

@@ -87,7 +87,7 @@ def evaluate(
     return outcome
 
 
-PER_TASK_ONLY = ("replans", "avoided")
+PER_TASK_ONLY = ("replans", "avoided", "densified")
 """Summary numbers kept in each task's group but not in the results table."""
 
 

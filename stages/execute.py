@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import h5py
@@ -74,6 +76,10 @@ class Episode:
     """Wall time spent once per task before the first plan (hallucinating and building the graph)."""
     graph_images: np.ndarray | None = None
     """The graph's node images the plans were drawn from, for pictures of the plan; None without a graph."""
+    densified_at: int | None = None
+    """The step at which repeated stalls switched the episode to a denser graph (None: never)."""
+    densify_seconds: float = 0.0
+    """Wall time spent hallucinating and building the denser graph."""
 
     @property
     def steps(self) -> int:
@@ -97,6 +103,7 @@ class Episode:
             "steps": self.steps,
             "replans": len(self.plans) - 1,
             "avoided": len(self.avoided),
+            "densified": self.densified_at is not None,
             **self.labels,
             **{name: round(self.mean_score(name), 4) for name in SCORE_NAMES},
         }
@@ -154,6 +161,10 @@ def stalled_region(planner: Planner, plan: VisualPlan, follower: Follower, alike
     return planner.alike(stuck_on, follower.reach_threshold(plan)) if alike else [stuck_on]
 
 
+Densify = Callable[[], Planner]
+"""Builds the planner over a denser graph of the same context."""
+
+
 def run_episode(
     domain: Domain,
     task: Task,
@@ -161,6 +172,7 @@ def run_episode(
     inverse: InverseModel,
     config: ExecuteConfig,
     device: torch.device,
+    densify: Densify | None = None,
 ) -> Episode:
     limits = Limits.of(config, task, domain.spec)
     size = planner.graph.images.shape[1]
@@ -181,13 +193,16 @@ def run_episode(
 
     obs = resize(start_full, size)
     plan = replan(obs)
-    stalled, last_target = 0, follower.target
+    stalled, stalls, last_target = 0, 0, follower.target
     for step in range(limits.max_steps):
         if domain.distance(episode.states[-1], task.goal) <= limits.stop_threshold:
             break
         is_stalled = stalled >= limits.stall_steps
+        stalls += is_stalled
         if step and (step % limits.replan_every == 0 or is_stalled):
-            if config.avoid_stalled and is_stalled:
+            if densify is not None and is_stalled and stalls == config.densify_after:
+                planner = follower.planner = switch_to_denser(episode, densify, step)
+            elif config.avoid_stalled and is_stalled:
                 region = stalled_region(planner, plan, follower, config.avoid_alike)
                 episode.avoided.extend(n for n in region if n not in set(episode.avoided))
             plan, stalled = replan(obs), 0
@@ -201,6 +216,16 @@ def run_episode(
         obs = resize(episode.observations[-1], size)
     score_outcome(episode, domain, task, limits)
     return episode
+
+
+def switch_to_denser(episode: Episode, densify: Densify, step: int) -> Planner:
+    """The denser graph's planner; nodes avoided so far are of the old graph, so none is avoided now."""
+    started = time.perf_counter()
+    planner = densify()
+    episode.densify_seconds = time.perf_counter() - started
+    episode.densified_at = step
+    episode.avoided.clear()
+    return planner
 
 
 def score_outcome(episode: Episode, domain: Domain, task: Task, limits: Limits) -> None:
@@ -229,13 +254,32 @@ def run_tasks(
             nodes, graph = graph_for_task(store, models, context_image, settings, device)
             planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
             prepare_seconds = time.perf_counter() - started
-            episode = run_episode(domain, task, planner, inverse, settings.execute, device)
+            densify = denser_planner(store, models, context_image, settings, device)
+            episode = run_episode(domain, task, planner, inverse, settings.execute, device, densify)
             episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images
             episodes.append(episode)
             advance(success=f"{sum(e.success for e in episodes)}/{len(episodes)}")
     for domain in domains.values():
         domain.close()
     return episodes
+
+
+def denser_planner(
+    store: Store, models: Models, context_image: np.ndarray, settings: PlanningSettings, device: torch.device
+) -> Densify | None:
+    """Builds the planner over densify_factor times as many nodes of the context (None when off)."""
+    if not settings.execute.densify_after:
+        return None
+    count = round(settings.hallucinate.n_samples * settings.execute.densify_factor)
+    dense = dataclasses.replace(
+        settings, hallucinate=dataclasses.replace(settings.hallucinate, n_samples=count)
+    )
+
+    def build() -> Planner:
+        nodes, graph = graph_for_task(store, models, context_image, dense, device)
+        return make_planner(nodes.info, graph.info, models.connectivity, dense.plan, device)
+
+    return build
 
 
 def aggregate(episodes: list[Episode]) -> dict[str, float]:
@@ -248,6 +292,7 @@ def aggregate(episodes: list[Episode]) -> dict[str, float]:
         summary["success_rate_tight"] = float(np.mean([bool(e.success_tight) for e in episodes]))
     summary["final_distance"] = float(np.mean([e.final_distance for e in episodes]))
     summary["steps"] = float(np.mean([e.steps for e in episodes]))
+    summary["densified_rate"] = float(np.mean([e.densified_at is not None for e in episodes]))
     for group, members in label_groups(episodes).items():
         summary[f"{group}_tasks"] = len(members)
         summary[f"{group}_success_rate"] = (

@@ -1,4 +1,4 @@
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -185,20 +185,51 @@ class StuckOnGoalPlanner(StuckPlanner):
         return np.array([0.0] * (len(plan.nodes) - 1) + [-50.0])
 
 
+def stuck_planner(planner_type: type[StuckPlanner] = StuckPlanner, size: int = 10) -> StuckPlanner:
+    images, context = np.zeros((size, 32, 32, 3), np.uint8), np.zeros((32, 32, 3), np.uint8)
+    return planner_type(Graph(images, context, torch.zeros(size, 1), np.zeros((size, size))))
+
+
 def stuck_episode(
-    avoid_stalled: bool, avoid_alike: bool = False, planner_type: type[StuckPlanner] = StuckPlanner
+    avoid_stalled: bool,
+    avoid_alike: bool = False,
+    planner_type: type[StuckPlanner] = StuckPlanner,
+    densify: Callable[[], StuckPlanner] | None = None,
+    densify_after: int = 2,
 ) -> tuple[Episode, StuckPlanner]:
     """12 steps on a plan the controller never advances along, replanning after every 3."""
-    images, context = np.zeros((10, 32, 32, 3), np.uint8), np.zeros((32, 32, 3), np.uint8)
-    planner = planner_type(Graph(images, context, torch.zeros(10, 1), np.zeros((10, 10))))
+    planner = stuck_planner(planner_type)
     domain = make_domain("wall")
     config = ExecuteConfig(
-        max_steps=12, replan_every=1000, stall_steps=3, avoid_stalled=avoid_stalled, avoid_alike=avoid_alike
+        max_steps=12,
+        replan_every=1000,
+        stall_steps=3,
+        avoid_stalled=avoid_stalled,
+        avoid_alike=avoid_alike,
+        densify_after=densify_after,
     )
     inverse = InverseModel(32, (8,), 2, 0.05)
-    episode = run_episode(domain, held_out_task(domain, "test", 0), planner, inverse, config, CPU)  # type: ignore[arg-type]
+    task = held_out_task(domain, "test", 0)
+    episode = run_episode(domain, task, planner, inverse, config, CPU, densify)  # type: ignore[arg-type]
     domain.close()
     return episode, planner
+
+
+def test_the_second_stall_switches_to_a_denser_graph_once() -> None:
+    dense = stuck_planner(size=20)
+    episode, sparse = stuck_episode(avoid_stalled=True, densify=lambda: dense)
+    assert sparse.calls == [[], [0]]
+    assert dense.calls == [[], [0]]
+    assert episode.densified_at == 6 and episode.avoided == [0]
+    assert [plan.nodes[0] for plan in episode.plans] == [10, 10, 20, 20]
+    assert episode.summary()["densified"] is True
+
+
+def test_densification_is_off_at_zero_stalls() -> None:
+    dense = stuck_planner(size=20)
+    episode, sparse = stuck_episode(avoid_stalled=True, densify=lambda: dense, densify_after=0)
+    assert dense.calls == [] and len(sparse.calls) == 4
+    assert episode.densified_at is None and episode.summary()["densified"] is False
 
 
 def test_a_waypoint_the_controller_stalls_on_is_avoided_afterwards() -> None:
