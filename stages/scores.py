@@ -61,6 +61,9 @@ def method_summary(episodes: Sequence[Episode]) -> dict[str, object]:
     summary |= with_interval(
         "success_rate", proportion_interval(sum(e.success for e in episodes), len(episodes))
     )
+    if episodes and all(e.success_tight is not None for e in episodes):
+        tight = sum(bool(e.success_tight) for e in episodes)
+        summary |= with_interval("success_rate_tight", proportion_interval(tight, len(episodes)))
     summary |= with_interval("final_distance", mean_interval([e.final_distance for e in episodes]))
     summary |= with_interval("steps", mean_interval([float(e.steps) for e in episodes]), 2)
     for name in PLAN_SCORES:

@@ -64,3 +64,12 @@ def test_mean_interval_of_rates_stays_inside_their_range() -> None:
     assert mean == pytest.approx(0.9667, abs=1e-4)
     assert high == 1.0 and 0.8 < low < mean
     assert mean_interval([1.0, 0.9, 1.0])[2] > 1.0
+
+
+def test_method_summary_has_the_tight_success_rate_only_where_the_domain_has_one() -> None:
+    loose = [episode(True, 0.1, [1.0]), episode(True, 0.5, [1.0])]
+    assert "success_rate_tight" not in method_summary(loose)
+    loose[0].success_tight, loose[1].success_tight = True, False
+    summary = method_summary(loose)
+    assert summary["success_rate"] == 1.0 and summary["success_rate_tight"] == 0.5
+    assert "success_rate_tight_ci95" in summary
