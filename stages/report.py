@@ -24,6 +24,7 @@ from stages.scores import UNIT_RANGE, mean_interval, with_interval
 
 PAPER_SUCCESS: dict[str, dict[str, float]] = {
     "wall": {"htm": 0.95, "sptm": 0.55, "vf-mse": 0.25, "vf-green": 0.90, "inverse": 0.20},
+    "obstacle": {"htm": 1.00, "sptm": 0.30, "vf-mse": 0.00, "vf-green": 0.35, "inverse": 0.25},
 }
 """Success rates in Liu et al. (ICML 2020), Table 1, for the domains this tool simulates."""
 
