@@ -116,15 +116,23 @@ def train_inverse_command(dataset: DatasetRef = None, *, overrides: Overrides, c
 
 
 @with_options(STAGE, config_options(ClassifierConfig, epochs=None, batches_per_epoch=None, within=None))
-def train_classifier_command(dataset: DatasetRef = None, *, overrides: Overrides, common: Common) -> None:
+def train_classifier_command(
+    dataset: DatasetRef = None, cvae: CvaeRef = None, *, overrides: Overrides, common: Common
+) -> None:
     """Train SPTM's connectivity classifier with binary cross-entropy: pairs of frames a few steps apart in
-    one trajectory against pairs from two trajectories of the same context. Reads a `dataset`; writes a
-    `classifier` artifact (used by `htm evaluate --methods sptm`)."""
+    one trajectory against pairs from two trajectories of the same context. Reads a `dataset` and, to start
+    its encoder from, the store's `cvae` if it has one; writes a `classifier`
+    artifact (used by `htm evaluate --methods sptm`)."""
     check_positive(overrides, "within")
     session, data, config = training_inputs(common, dataset, ClassifierConfig, overrides, by_domain=False)
+    has_cvae = cvae is not None or bool(session.store.list_artifacts("cvae", data.domain))
+    wants_cvae = config.init_from_cvae and has_cvae
+    cvae_info = session.resolve(cvae, "cvae", data.domain) if wants_cvae else None
     from stages.train_classifier import train_classifier
 
-    session.emit(train_classifier(session.store, data, config, common.seed, common.device(), common.force))
+    session.emit(
+        train_classifier(session.store, data, cvae_info, config, common.seed, common.device(), common.force)
+    )
 
 
 @with_options(STAGE, config_options(VideoConfig, epochs=None, batches_per_epoch=None, rollout=None))

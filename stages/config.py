@@ -138,6 +138,9 @@ class ClassifierConfig:
     """Adam learning rate."""
     within: int = 2
     """Positives are pairs of frames 1..within steps apart in the same trajectory (SPTM's h)."""
+    init_from_cvae: bool = True
+    """Start the encoder from the trained CVAE's posterior encoder, as the energy model does, instead of
+    random weights (where the store has a CVAE of the same image size and widths)."""
     precision: str = "auto"
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""

@@ -102,11 +102,12 @@ def inverse_spec(dataset: ArtifactInfo, config: InverseConfig, seed: int) -> Sta
     )
 
 
-def classifier_spec(dataset: ArtifactInfo, config: ClassifierConfig, seed: int) -> StageSpec:
+def classifier_spec(
+    dataset: ArtifactInfo, cvae: ArtifactInfo | None, config: ClassifierConfig, seed: int
+) -> StageSpec:
     params = {**as_params(config), "seed": seed}
-    return StageSpec(
-        "train-classifier", "classifier", CLASSIFIER_VERSION, params, {"dataset": dataset}, dataset.domain
-    )
+    inputs = {"dataset": dataset} if cvae is None else {"dataset": dataset, "cvae": cvae}
+    return StageSpec("train-classifier", "classifier", CLASSIFIER_VERSION, params, inputs, dataset.domain)
 
 
 def video_spec(dataset: ArtifactInfo, config: VideoConfig, seed: int) -> StageSpec:

@@ -18,6 +18,7 @@ from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.config import ClassifierConfig
 from stages.data import Frames, float_images, load_frames
+from stages.models import load_cvae
 from stages.nets import Connectivity
 from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
@@ -85,23 +86,34 @@ def held_out_accuracy(
     return float(np.mean(predicted == pairs.label.astype(bool)))
 
 
+def initial_encoder(cvae_info: ArtifactInfo | None, config: ClassifierConfig) -> ArtifactInfo | None:
+    """The CVAE whose posterior encoder the classifier starts from, when one fits (else None)."""
+    if cvae_info is None or not config.init_from_cvae:
+        return None
+    fits = int(cvae_info.params["image_size"]) == config.image_size
+    return cvae_info if fits and tuple(cvae_info.params["channels"]) == config.channels else None
+
+
 def train_classifier(
     store: Store,
     dataset: ArtifactInfo,
+    cvae_info: ArtifactInfo | None,
     config: ClassifierConfig,
     seed: int,
     device: torch.device,
     force: bool = False,
 ) -> StageOutcome:
     config = resolved(config, device.type)
-    spec = classifier_spec(dataset, config, seed)
+    init = initial_encoder(cvae_info, config)
+    spec = classifier_spec(dataset, init, config, seed)
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size)
         torch.manual_seed(seed)
-        model = prepare(
-            Connectivity(config.image_size, config.z_dim, config.channels).to(device), config.precision
-        )
+        model = Connectivity(config.image_size, config.z_dim, config.channels).to(device)
+        if init is not None:
+            model.init_encoder_from(load_cvae(init, device))
+        prepare(model, config.precision)
         result = train(
             model,
             classifier_step(model, frames, config, device),
