@@ -68,3 +68,4 @@ def test_a_domain_replaces_only_its_own_preset_values() -> None:
     paper = preset_config(config.CollectConfig, "paper", "obstacle")
     assert (paper.n_contexts, paper.n_trajectories, paper.trajectory_length) == (400, 30, 100)
     assert preset_config(config.HallucinateConfig, "paper", "obstacle").n_samples == 500
+    assert preset_config(config.HallucinateConfig, "quick", "obstacle").n_samples == 2000

@@ -18,7 +18,10 @@ SPEC = DomainSpec(
     replan_every=80,
     tight_threshold=0.25,
     presets={
-        "quick": {CollectConfig: {"n_contexts": 150, "n_trajectories": 10, "trajectory_length": 20}},
+        "quick": {
+            CollectConfig: {"n_contexts": 150, "n_trajectories": 10, "trajectory_length": 20},
+            HallucinateConfig: {"n_samples": 2000},
+        },
         "paper": {
             CollectConfig: {"n_contexts": 400, "n_trajectories": 30, "trajectory_length": 100},
             HallucinateConfig: {"n_samples": 500},
