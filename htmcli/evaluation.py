@@ -25,6 +25,7 @@ from htmcli.options import (
 )
 from htmcli.planning import EXECUTE_OPTIONS, planning_settings, resolve_models
 from htmcli.session import Session, checked_domain
+from htmcli.train import MEMORY_OPTIONS, memory_config
 from stages import progress
 from stages.config import EvaluateConfig, field_help, preset_config
 from stages.pipeline import Pipeline, cached_run, run_pipeline
@@ -148,11 +149,12 @@ def report_command(
     session.emit_data({"report": str(index), "evaluations": [i.id for i in infos]}, str(index))
 
 
-@with_options(STAGE)
+@with_options(STAGE, MEMORY_OPTIONS)
 def run_command(
     domain: DomainOpt = "wall",
     tasks: Tasks = None,
     *,
+    overrides: Overrides,
     common: Common,
     workers: WorkersOpt = None,
 ) -> None:
@@ -165,7 +167,8 @@ def run_command(
         raise HtmError(f"--workers must be at least 1, got {workers}")
     dev = common.device()
     precision = resolve_precision(common.precision, dev.type)
-    pipeline = Pipeline.of(domain, common.preset, common.seed, tasks, precision)
+    memory = memory_config(common, overrides)
+    pipeline = Pipeline.of(domain, common.preset, common.seed, tasks, precision, memory)
     outcomes = None if common.force else cached_run(session.store, pipeline)
     if outcomes is None:
         outcomes = run_pipeline(session.store, pipeline, dev, common.force, workers)

@@ -7,6 +7,7 @@ them as one `Common` and as a dict from config field to value (None: the preset'
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import inspect
 from collections.abc import Callable, Mapping, Sequence
@@ -85,6 +86,12 @@ class ConfigOption:
 def config_options(config: type, **bounds: float | None) -> tuple[ConfigOption, ...]:
     """The options of these fields of a config, each with its lower bound (None: any value)."""
     return tuple(ConfigOption(config, name, low) for name, low in bounds.items())
+
+
+def fields_of(config: type, overrides: Overrides) -> Overrides:
+    """Those of the overrides that set fields of `config`."""
+    names = {f.name for f in dataclasses.fields(config)}  # type: ignore[arg-type]
+    return {name: value for name, value in overrides.items() if name in names}
 
 
 def with_options(

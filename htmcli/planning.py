@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import shutil
 from pathlib import Path
 from typing import Annotated, TypeVar
@@ -13,7 +12,7 @@ import typer
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo
-from htmcli.fields import STAGE, Common, ConfigOption, Overrides, config_options, with_options
+from htmcli.fields import STAGE, Common, ConfigOption, Overrides, config_options, fields_of, with_options
 from htmcli.options import AllowStretchOpt, ConnectivityRef, CvaeRef, FramesRef, InverseRef, NodesRef
 from htmcli.session import Session
 from stages import progress
@@ -78,8 +77,7 @@ def planning_settings(
         raise HtmError(f"--slack must lie in (0, 1], got {slack}")
 
     def config(cls: type[C]) -> C:
-        names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-        return preset_config(cls, common.preset, domain, **{k: v for k, v in values.items() if k in names})
+        return preset_config(cls, common.preset, domain, **fields_of(cls, values))
 
     return PlanningSettings(
         hallucinate=config(HallucinateConfig),

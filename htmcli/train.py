@@ -6,7 +6,7 @@ from typing import TypeVar
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo
-from htmcli.fields import STAGE, Common, ConfigOption, Overrides, config_options, with_options
+from htmcli.fields import STAGE, Common, ConfigOption, Overrides, config_options, fields_of, with_options
 from htmcli.options import CvaeRef, DatasetRef
 from htmcli.session import Session
 from stages.config import (
@@ -14,12 +14,14 @@ from stages.config import (
     CpcConfig,
     CvaeConfig,
     InverseConfig,
+    MemoryConfig,
     VideoConfig,
     preset_config,
 )
 from stages.domains import domain_spec
 
 C = TypeVar("C")
+MEMORY_OPTIONS = config_options(MemoryConfig, memory_budget=0, rotate_every=1)
 
 
 def check_image_size(size: int, channels: tuple[int, ...]) -> None:
@@ -46,7 +48,15 @@ def training_inputs(
     session = common.session()
     data = session.resolve(dataset, "dataset")
     domain = data.domain if by_domain else None
-    return session, data, preset_config(cls, common.preset, domain, **overrides, precision=common.precision)
+    config = preset_config(
+        cls, common.preset, domain, **fields_of(cls, overrides), precision=common.precision
+    )
+    return session, data, config
+
+
+def memory_config(common: Common, overrides: Overrides) -> MemoryConfig:
+    """The memory budget of a training stage: the preset's, with the command's overrides."""
+    return preset_config(MemoryConfig, common.preset, **fields_of(MemoryConfig, overrides))
 
 
 @with_options(
@@ -54,6 +64,7 @@ def training_inputs(
     (
         *config_options(CvaeConfig, epochs=1, batches_per_epoch=1, image_size=8, latent_dim=1),
         ConfigOption(CvaeConfig, "sigma", 0, strictly=True),
+        *MEMORY_OPTIONS,
     ),
 )
 def train_cvae_command(dataset: DatasetRef = None, *, overrides: Overrides, common: Common) -> None:
@@ -63,7 +74,8 @@ def train_cvae_command(dataset: DatasetRef = None, *, overrides: Overrides, comm
     check_image_size(config.image_size, config.channels)
     from stages.train_cvae import train_cvae
 
-    session.emit(train_cvae(session.store, data, config, common.seed, common.device(), common.force))
+    memory = memory_config(common, overrides)
+    session.emit(train_cvae(session.store, data, config, common.seed, common.device(), common.force, memory))
 
 
 CPC_OPTIONS = config_options(
@@ -79,7 +91,7 @@ CPC_OPTIONS = config_options(
 )
 
 
-@with_options(STAGE, CPC_OPTIONS)
+@with_options(STAGE, (*CPC_OPTIONS, *MEMORY_OPTIONS))
 def train_cpc_command(
     dataset: DatasetRef = None, cvae: CvaeRef = None, *, overrides: Overrides, common: Common
 ) -> None:
@@ -95,27 +107,38 @@ def train_cpc_command(
     data = session.resolve(dataset, "dataset")
     frames_only = domain_spec(data.domain).nodes_from_frames and cvae is None
     cvae_info = None if frames_only else session.resolve(cvae, "cvae", data.domain)
-    config = preset_config(CpcConfig, common.preset, data.domain, **overrides, precision=common.precision)
+    config = preset_config(
+        CpcConfig, common.preset, data.domain, **fields_of(CpcConfig, overrides), precision=common.precision
+    )
     if config.min_k > config.max_k:
         raise HtmError(f"--min-k ({config.min_k}) must not exceed --max-k ({config.max_k})")
     from stages.train_cpc import train_cpc
 
+    memory = memory_config(common, overrides)
     session.emit(
-        train_cpc(session.store, data, cvae_info, config, common.seed, common.device(), common.force)
+        train_cpc(session.store, data, cvae_info, config, common.seed, common.device(), common.force, memory)
     )
 
 
-@with_options(STAGE, config_options(InverseConfig, epochs=1, batches_per_epoch=1, max_k=1))
+@with_options(
+    STAGE, (*config_options(InverseConfig, epochs=1, batches_per_epoch=1, max_k=1), *MEMORY_OPTIONS)
+)
 def train_inverse_command(dataset: DatasetRef = None, *, overrides: Overrides, common: Common) -> None:
     """Train the inverse model a = pi(o, o_target, c) on real frames. Reads a `dataset`; writes an
     `inverse` artifact."""
     session, data, config = training_inputs(common, dataset, InverseConfig, overrides)
     from stages.train_inverse import train_inverse
 
-    session.emit(train_inverse(session.store, data, config, common.seed, common.device(), common.force))
+    memory = memory_config(common, overrides)
+    session.emit(
+        train_inverse(session.store, data, config, common.seed, common.device(), common.force, memory)
+    )
 
 
-@with_options(STAGE, config_options(ClassifierConfig, epochs=None, batches_per_epoch=None, within=None))
+@with_options(
+    STAGE,
+    (*config_options(ClassifierConfig, epochs=None, batches_per_epoch=None, within=None), *MEMORY_OPTIONS),
+)
 def train_classifier_command(
     dataset: DatasetRef = None, cvae: CvaeRef = None, *, overrides: Overrides, common: Common
 ) -> None:
@@ -130,12 +153,18 @@ def train_classifier_command(
     cvae_info = session.resolve(cvae, "cvae", data.domain) if wants_cvae else None
     from stages.train_classifier import train_classifier
 
+    memory = memory_config(common, overrides)
     session.emit(
-        train_classifier(session.store, data, cvae_info, config, common.seed, common.device(), common.force)
+        train_classifier(
+            session.store, data, cvae_info, config, common.seed, common.device(), common.force, memory
+        )
     )
 
 
-@with_options(STAGE, config_options(VideoConfig, epochs=None, batches_per_epoch=None, rollout=None))
+@with_options(
+    STAGE,
+    (*config_options(VideoConfig, epochs=None, batches_per_epoch=None, rollout=None), *MEMORY_OPTIONS),
+)
 def train_video_command(dataset: DatasetRef = None, *, overrides: Overrides, common: Common) -> None:
     """Train the action-conditioned video predictor that Visual Foresight plans with. Reads a `dataset`;
     writes a `video` artifact (used by `htm evaluate --methods vf-mse,vf-green`)."""
@@ -143,4 +172,5 @@ def train_video_command(dataset: DatasetRef = None, *, overrides: Overrides, com
     session, data, config = training_inputs(common, dataset, VideoConfig, overrides, by_domain=False)
     from stages.train_video import train_video
 
-    session.emit(train_video(session.store, data, config, common.seed, common.device(), common.force))
+    memory = memory_config(common, overrides)
+    session.emit(train_video(session.store, data, config, common.seed, common.device(), common.force, memory))

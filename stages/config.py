@@ -170,6 +170,20 @@ class VideoConfig:
 
 
 @dataclass(frozen=True)
+class MemoryConfig:
+    memory_budget: float = 0.0
+    """GiB that the dataset's frames may take in memory at the networks' resolution (0: no limit). A dataset
+    that fits trains exactly as without a budget; a larger one trains on a window of as many contexts as fit,
+    read from its file and moved on every --rotate-every updates."""
+    rotate_every: int = 200
+    """Updates between two moves of the window of contexts in memory, each replacing a quarter of it (only
+    when the dataset's frames exceed the memory budget)."""
+
+
+NO_BUDGET = MemoryConfig()
+
+
+@dataclass(frozen=True)
 class ForesightConfig:
     horizon: int = 15
     """Actions per sequence that the cross-entropy method searches over."""

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.config import (
+    NO_BUDGET,
     CollectConfig,
     CpcConfig,
     CvaeConfig,
@@ -16,6 +17,7 @@ from stages.config import (
     GraphConfig,
     HallucinateConfig,
     InverseConfig,
+    MemoryConfig,
     PlanConfig,
     preset_config,
 )
@@ -31,6 +33,7 @@ from stages.specs import (
     inverse_spec,
 )
 from stages.tasks import held_out_tasks, tasks_digest
+from stages.window import Window, plan_window
 
 if TYPE_CHECKING:
     import torch
@@ -48,10 +51,17 @@ class Pipeline:
     inverse: InverseConfig
     settings: PlanningSettings
     n_tasks: int
+    memory: MemoryConfig = NO_BUDGET
 
     @classmethod
     def of(
-        cls, domain: str, preset: str, seed: int, n_tasks: int | None, precision: str = "fp32"
+        cls,
+        domain: str,
+        preset: str,
+        seed: int,
+        n_tasks: int | None,
+        precision: str = "fp32",
+        memory: MemoryConfig = NO_BUDGET,
     ) -> Pipeline:
         """`precision` is a resolved one (`fp32` or `bf16`; see `stages.precision.resolve`)."""
         if domain not in domain_names():
@@ -72,7 +82,12 @@ class Pipeline:
             preset_config(InverseConfig, preset, domain, precision=precision),
             settings,
             preset_config(EvaluateConfig, preset, domain, n_tasks=n_tasks).n_tasks,
+            memory,
         )
+
+    def window(self, dataset: ArtifactInfo, config: CvaeConfig | CpcConfig | InverseConfig) -> Window | None:
+        """The window of contexts in memory while training with `config` (None: the whole dataset)."""
+        return plan_window(dataset, config.image_size, self.memory)
 
     @property
     def trains_cvae(self) -> bool:
@@ -102,14 +117,17 @@ def cached_run(store: Store, pipeline: Pipeline) -> dict[str, StageOutcome] | No
         )
     ):
         return None
+    p = pipeline
     cvae = None
-    if pipeline.trains_cvae:
-        cvae = find("train-cvae", cvae_spec(dataset, pipeline.cvae, pipeline.seed).key, "cvae")
+    if p.trains_cvae:
+        cvae = find("train-cvae", cvae_spec(dataset, p.cvae, p.seed, p.window(dataset, p.cvae)).key, "cvae")
         if cvae is None:
             return None
-    if not find("train-inverse", inverse_spec(dataset, pipeline.inverse, pipeline.seed).key, "inverse"):
+    inverse = inverse_spec(dataset, p.inverse, p.seed, p.window(dataset, p.inverse))
+    if not find("train-inverse", inverse.key, "inverse"):
         return None
-    if not find("train-cpc", cpc_spec(dataset, cvae, pipeline.cpc, pipeline.seed).key, "connectivity"):
+    cpc = cpc_spec(dataset, cvae, p.cpc, p.seed, p.window(dataset, p.cpc))
+    if not find("train-cpc", cpc.key, "connectivity"):
         return None
     models = pipeline.models(dataset, cvae, found["train-cpc"], found["train-inverse"])
     digest = tasks_digest(held_out_tasks(pipeline.domain, pipeline.n_tasks))
@@ -137,10 +155,10 @@ def run_pipeline(
     dataset = out["collect"].info
     cvae = None
     if p.trains_cvae:
-        out["train-cvae"] = train_cvae(store, dataset, p.cvae, p.seed, device, force)
+        out["train-cvae"] = train_cvae(store, dataset, p.cvae, p.seed, device, force, p.memory)
         cvae = out["train-cvae"].info
-    out["train-cpc"] = train_cpc(store, dataset, cvae, p.cpc, p.seed, device, force)
-    out["train-inverse"] = train_inverse(store, dataset, p.inverse, p.seed, device, force)
+    out["train-cpc"] = train_cpc(store, dataset, cvae, p.cpc, p.seed, device, force, p.memory)
+    out["train-inverse"] = train_inverse(store, dataset, p.inverse, p.seed, device, force, p.memory)
     models = p.models(dataset, cvae, out["train-cpc"].info, out["train-inverse"].info)
     tasks = held_out_tasks(p.domain, p.n_tasks)
     out["evaluate"] = evaluate(store, tasks, models, p.settings, device, force)

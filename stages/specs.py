@@ -25,6 +25,7 @@ from stages.config import (
     as_params,
 )
 from stages.runner import StageSpec
+from stages.window import Window
 
 COLLECT_VERSION = 1
 CVAE_VERSION = 2
@@ -84,34 +85,57 @@ def collect_spec(domain: str, config: CollectConfig, seed: int) -> StageSpec:
     return StageSpec("collect", "dataset", COLLECT_VERSION, params, domain=domain)
 
 
-def cvae_spec(dataset: ArtifactInfo, config: CvaeConfig, seed: int) -> StageSpec:
+def _training_params(config: Any, seed: int, window: Window | None) -> dict[str, Any]:
+    """A training stage's parameters; a window of contexts enters them only when the dataset's frames
+    exceed the memory budget, so a budget they fit leaves the key as it is without one."""
     params = {**as_params(config), "seed": seed}
+    return params if window is None else params | window.as_params()
+
+
+def cvae_spec(
+    dataset: ArtifactInfo, config: CvaeConfig, seed: int, window: Window | None = None
+) -> StageSpec:
+    params = _training_params(config, seed, window)
     return StageSpec("train-cvae", "cvae", CVAE_VERSION, params, {"dataset": dataset}, dataset.domain)
 
 
-def cpc_spec(dataset: ArtifactInfo, cvae: ArtifactInfo | None, config: CpcConfig, seed: int) -> StageSpec:
-    params = {**as_params(config), "seed": seed}
+def cpc_spec(
+    dataset: ArtifactInfo,
+    cvae: ArtifactInfo | None,
+    config: CpcConfig,
+    seed: int,
+    window: Window | None = None,
+) -> StageSpec:
+    params = _training_params(config, seed, window)
     inputs = {"dataset": dataset} if cvae is None else {"dataset": dataset, "cvae": cvae}
     return StageSpec("train-cpc", "connectivity", CPC_VERSION, params, inputs, dataset.domain)
 
 
-def inverse_spec(dataset: ArtifactInfo, config: InverseConfig, seed: int) -> StageSpec:
-    params = {**as_params(config), "seed": seed}
+def inverse_spec(
+    dataset: ArtifactInfo, config: InverseConfig, seed: int, window: Window | None = None
+) -> StageSpec:
+    params = _training_params(config, seed, window)
     return StageSpec(
         "train-inverse", "inverse", INVERSE_VERSION, params, {"dataset": dataset}, dataset.domain
     )
 
 
 def classifier_spec(
-    dataset: ArtifactInfo, cvae: ArtifactInfo | None, config: ClassifierConfig, seed: int
+    dataset: ArtifactInfo,
+    cvae: ArtifactInfo | None,
+    config: ClassifierConfig,
+    seed: int,
+    window: Window | None = None,
 ) -> StageSpec:
-    params = {**as_params(config), "seed": seed}
+    params = _training_params(config, seed, window)
     inputs = {"dataset": dataset} if cvae is None else {"dataset": dataset, "cvae": cvae}
     return StageSpec("train-classifier", "classifier", CLASSIFIER_VERSION, params, inputs, dataset.domain)
 
 
-def video_spec(dataset: ArtifactInfo, config: VideoConfig, seed: int) -> StageSpec:
-    params = {**as_params(config), "seed": seed}
+def video_spec(
+    dataset: ArtifactInfo, config: VideoConfig, seed: int, window: Window | None = None
+) -> StageSpec:
+    params = _training_params(config, seed, window)
     return StageSpec("train-video", "video", VIDEO_VERSION, params, {"dataset": dataset}, dataset.domain)
 
 

@@ -16,7 +16,7 @@ from torch.nn import functional as F
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
-from stages.config import ClassifierConfig
+from stages.config import NO_BUDGET, ClassifierConfig, MemoryConfig
 from stages.data import Frames, float_images, load_frames
 from stages.models import load_cvae
 from stages.nets import Connectivity
@@ -24,6 +24,7 @@ from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import classifier_spec
 from stages.training import model_writer, train
+from stages.window import plan_window
 
 
 @dataclass(frozen=True)
@@ -44,7 +45,7 @@ def classifier_pairs(frames: Frames, rng: np.random.Generator, n: int, within: i
     n_pos = n // 2
     c_pos, j_pos, t_pos, k = frames.sample_index(rng, n_pos, within)
     n_neg = n - n_pos
-    c_neg = rng.integers(frames.n_contexts, size=n_neg)
+    c_neg = frames.sample_contexts(rng, n_neg)
     j_neg = rng.integers(frames.n_trajectories, size=n_neg)
     j_other = (j_neg + rng.integers(1, frames.n_trajectories, size=n_neg)) % frames.n_trajectories
     t_neg = rng.integers(frames.length + 1, size=n_neg)
@@ -102,13 +103,15 @@ def train_classifier(
     seed: int,
     device: torch.device,
     force: bool = False,
+    memory: MemoryConfig = NO_BUDGET,
 ) -> StageOutcome:
     config = resolved(config, device.type)
     init = initial_encoder(cvae_info, config)
-    spec = classifier_spec(dataset, init, config, seed)
+    window = plan_window(dataset, config.image_size, memory)
+    spec = classifier_spec(dataset, init, config, seed, window)
 
     def compute(work: Work) -> Writer:
-        frames = load_frames(dataset, config.image_size)
+        frames = load_frames(dataset, config.image_size, window)
         torch.manual_seed(seed)
         model = Connectivity(config.image_size, config.z_dim, config.channels).to(device)
         if init is not None:
@@ -124,6 +127,7 @@ def train_classifier(
             work_dir=work.work_dir,
             label="train-classifier",
             precision=config.precision,
+            before_update=frames.at_update,
         )
         work.resumed = result.resumed_from_epoch > 0
         work.summary = {

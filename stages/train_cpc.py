@@ -12,7 +12,7 @@ from torch.nn import functional as F
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages import progress
-from stages.config import CpcConfig
+from stages.config import NO_BUDGET, CpcConfig, MemoryConfig
 from stages.data import Frames, float_images, load_frames
 from stages.models import load_cvae
 from stages.nets import CVAE, Connectivity
@@ -20,6 +20,7 @@ from stages.precision import autocast, full_precision, prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import cpc_spec
 from stages.training import model_writer, train
+from stages.window import plan_window
 
 HELD_OUT_PER_CONTEXT = 16
 
@@ -56,7 +57,7 @@ def reconstruction_bank(
 ) -> torch.Tensor:
     """uint8 (C, per_context, 3, h, w): CVAE reconstructions of random real frames of every context."""
     bank = []
-    for c in range(frames.n_contexts):
+    for c in frames.each_context():
         j = rng.integers(frames.n_trajectories, size=per_context)
         t = rng.integers(frames.length + 1, size=per_context)
         images = float_images(frames.observations[c, j, t], device)
@@ -128,12 +129,6 @@ def plausibility_loss(
     return F.binary_cross_entropy_with_logits(logits, labels)
 
 
-def choose_contexts(frames: Frames, config: CpcConfig, rng: np.random.Generator) -> np.ndarray:
-    return rng.choice(
-        frames.n_contexts, config.contexts_per_batch, replace=frames.n_contexts < config.contexts_per_batch
-    )
-
-
 def cpc_step(
     model: Connectivity,
     frames: Frames,
@@ -145,7 +140,7 @@ def cpc_step(
     """InfoNCE with `negatives` (CVAE samples, or None), plus the plausibility loss when banks are given."""
 
     def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
-        c = choose_contexts(frames, config, rng)
+        c = frames.choose_contexts(rng, config.contexts_per_batch)
         logits = contrastive_logits(model, frames, negatives, config, rng, device, c)
         G, P, _ = logits.shape
         labels = torch.arange(P, device=device).repeat(G)
@@ -166,7 +161,7 @@ def held_out_accuracy(
     rng = np.random.default_rng(54321)
     hits = total = 0
     for _ in range(8):
-        c = choose_contexts(frames, config, rng)
+        c = frames.choose_contexts(rng, config.contexts_per_batch)
         logits = contrastive_logits(model, frames, bank, config, rng, device, c)
         hits += int((logits.argmax(-1) == torch.arange(logits.shape[1], device=device)).sum())
         total += logits.shape[0] * logits.shape[1]
@@ -212,12 +207,14 @@ def train_cpc(
     seed: int,
     device: torch.device,
     force: bool = False,
+    memory: MemoryConfig = NO_BUDGET,
 ) -> StageOutcome:
     config = resolved(config, device.type)
-    spec = cpc_spec(dataset, cvae_info, config, seed)
+    window = plan_window(dataset, config.image_size, memory)
+    spec = cpc_spec(dataset, cvae_info, config, seed, window)
 
     def compute(work: Work) -> Writer:
-        frames = load_frames(dataset, config.image_size)
+        frames = load_frames(dataset, config.image_size, window)
         cvae = None if cvae_info is None else prepare(load_cvae(cvae_info, device), config.precision)
         if cvae is None:
             check_without_cvae(config)
@@ -247,6 +244,7 @@ def train_cpc(
             work_dir=work.work_dir,
             label="train-cpc",
             precision=config.precision,
+            before_update=frames.at_update,
         )
         work.resumed = result.resumed_from_epoch > 0
         work.summary = {

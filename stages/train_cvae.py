@@ -8,13 +8,14 @@ import numpy as np
 import torch
 
 from artifacts.store import ArtifactInfo, Store
-from stages.config import CvaeConfig
+from stages.config import NO_BUDGET, CvaeConfig, MemoryConfig
 from stages.data import Frames, float_images, load_frames
 from stages.nets import CVAE
 from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import cvae_spec
 from stages.training import model_writer, train
+from stages.window import plan_window
 
 
 def cvae_step(
@@ -58,12 +59,14 @@ def train_cvae(
     seed: int,
     device: torch.device,
     force: bool = False,
+    memory: MemoryConfig = NO_BUDGET,
 ) -> StageOutcome:
     config = resolved(config, device.type)
-    spec = cvae_spec(dataset, config, seed)
+    window = plan_window(dataset, config.image_size, memory)
+    spec = cvae_spec(dataset, config, seed, window)
 
     def compute(work: Work) -> Writer:
-        frames = load_frames(dataset, config.image_size)
+        frames = load_frames(dataset, config.image_size, window)
         torch.manual_seed(seed)
         model = prepare(
             CVAE(config.image_size, config.latent_dim, config.channels).to(device), config.precision
@@ -78,6 +81,7 @@ def train_cvae(
             work_dir=work.work_dir,
             label="train-cvae",
             precision=config.precision,
+            before_update=frames.at_update,
         )
         work.resumed = result.resumed_from_epoch > 0
         work.summary = {

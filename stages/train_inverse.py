@@ -8,13 +8,14 @@ import numpy as np
 import torch
 
 from artifacts.store import ArtifactInfo, Store
-from stages.config import InverseConfig
+from stages.config import NO_BUDGET, InverseConfig, MemoryConfig
 from stages.data import Frames, float_images, load_frames
 from stages.nets import InverseModel
 from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import inverse_spec
 from stages.training import model_writer, train
+from stages.window import plan_window
 
 
 def inverse_batch(
@@ -66,12 +67,14 @@ def train_inverse(
     seed: int,
     device: torch.device,
     force: bool = False,
+    memory: MemoryConfig = NO_BUDGET,
 ) -> StageOutcome:
     config = resolved(config, device.type)
-    spec = inverse_spec(dataset, config, seed)
+    window = plan_window(dataset, config.image_size, memory)
+    spec = inverse_spec(dataset, config, seed, window)
 
     def compute(work: Work) -> Writer:
-        frames = load_frames(dataset, config.image_size)
+        frames = load_frames(dataset, config.image_size, window)
         meta = frames.metadata
         torch.manual_seed(seed)
         model = InverseModel(config.image_size, config.channels, meta["action_dim"], meta["action_bound"])
@@ -86,6 +89,7 @@ def train_inverse(
             work_dir=work.work_dir,
             label="train-inverse",
             precision=config.precision,
+            before_update=frames.at_update,
         )
         work.resumed = result.resumed_from_epoch > 0
         work.summary = {

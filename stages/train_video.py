@@ -8,13 +8,14 @@ import numpy as np
 import torch
 
 from artifacts.store import ArtifactInfo, Store
-from stages.config import VideoConfig
+from stages.config import NO_BUDGET, MemoryConfig, VideoConfig
 from stages.data import Frames, float_images, load_frames
 from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import video_spec
 from stages.training import model_writer, train
 from stages.video_net import VideoPredictor
+from stages.window import plan_window
 
 
 def video_batch(
@@ -23,7 +24,7 @@ def video_batch(
     """(first frame, context, actions (n, T), the T frames after them), T = min(rollout, actions per
     trajectory)."""
     steps = min(rollout, frames.length)
-    c = rng.integers(frames.n_contexts, size=n)
+    c = frames.sample_contexts(rng, n)
     j = rng.integers(frames.n_trajectories, size=n)
     t = rng.integers(frames.length - steps + 1, size=n)
     times = t[:, None] + np.arange(steps + 1)[None]
@@ -63,12 +64,14 @@ def train_video(
     seed: int,
     device: torch.device,
     force: bool = False,
+    memory: MemoryConfig = NO_BUDGET,
 ) -> StageOutcome:
     config = resolved(config, device.type)
-    spec = video_spec(dataset, config, seed)
+    window = plan_window(dataset, config.image_size, memory)
+    spec = video_spec(dataset, config, seed, window)
 
     def compute(work: Work) -> Writer:
-        frames = load_frames(dataset, config.image_size)
+        frames = load_frames(dataset, config.image_size, window)
         meta = frames.metadata
         torch.manual_seed(seed)
         model = VideoPredictor(
@@ -85,6 +88,7 @@ def train_video(
             work_dir=work.work_dir,
             label="train-video",
             precision=config.precision,
+            before_update=frames.at_update,
         )
         work.resumed = result.resumed_from_epoch > 0
         work.summary = {

@@ -52,12 +52,17 @@ def train(
     work_dir: Path,
     label: str,
     precision: str = "fp32",
+    before_update: Callable[[int], None] | None = None,
 ) -> TrainResult:
     """Compute `step(rng, progress_fraction) -> loss` under the precision's autocast, then backpropagate
     it and take an Adam update, epoch by epoch.
 
     Everything needed to continue (weights, optimizer, numpy and torch RNG states, losses) is saved in
     `work_dir` after each epoch; a later call with the same `work_dir` continues from there.
+
+    `before_update(i)`, when given, is called before each update with its index (counted from 0 over the
+    whole training), and once more with the last index at the end, so that what follows sees the data of
+    the last update whether or not the training resumed at its end.
     """
     device = next(model.parameters()).device
     optimizer = torch.optim.Adam(model.parameters(), lr=lr)
@@ -83,6 +88,8 @@ def train(
         for epoch in range(start_epoch, epochs):
             running = 0.0
             for batch in range(batches_per_epoch):
+                if before_update is not None:
+                    before_update(epoch * batches_per_epoch + batch)
                 optimizer.zero_grad(set_to_none=True)
                 with autocast(precision, device):
                     loss_tensor = step(rng, (epoch * batches_per_epoch + batch) / total)
@@ -103,6 +110,8 @@ def train(
                     "losses": result.epoch_losses,
                 },
             )
+    if before_update is not None:
+        before_update(total - 1)
     model.eval()
     return result
 

@@ -76,6 +76,18 @@ CASES: dict[str, tuple[object, str]] = {
         lambda i: ["train-cvae", "--preset", "tiny", "--image-size", "12"],
         "--image-size must be a multiple of 8",
     ),
+    "negative memory budget": (
+        lambda i: ["train-cvae", "--memory-budget", "-1"],
+        "--memory-budget must be at least 0, got -1",
+    ),
+    "memory budget below one context": (
+        lambda i: ["train-inverse", "--preset", "tiny", "--memory-budget", "0.00001"],
+        "more than the memory budget of 1e-05 GiB; raise --memory-budget",
+    ),
+    "zero rotate every": (
+        lambda i: ["train-cpc", "--rotate-every", "0"],
+        "--rotate-every must be at least 1",
+    ),
     "zero tasks": (lambda i: ["evaluate", "--tasks", "0"], "--tasks must be at least 1"),
     "zero keep-last": (lambda i: ["gc", "--keep-last", "0"], "--keep-last must be at least 1"),
     "used artifact removed": (lambda i: ["rm", i["dataset_id"]], "remove those first, or pass --force"),

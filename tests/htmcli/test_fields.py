@@ -9,8 +9,8 @@ import typer
 from typer.testing import CliRunner
 
 from artifacts.errors import HtmError
-from htmcli.fields import Common, ConfigOption, Overrides, with_options
-from stages.config import CvaeConfig, GraphConfig, PlanConfig, field_help
+from htmcli.fields import Common, ConfigOption, Overrides, fields_of, with_options
+from stages.config import CvaeConfig, GraphConfig, MemoryConfig, PlanConfig, field_help
 
 OPTIONS = (
     ConfigOption(CvaeConfig, "epochs", 1),
@@ -72,3 +72,10 @@ def test_a_body_without_the_placeholder_is_refused() -> None:
         @with_options(("seed",), OPTIONS)
         def body(*, common: Common) -> None:
             pass
+
+
+def test_fields_of_keeps_the_overrides_of_one_config() -> None:
+    overrides: Overrides = {"epochs": 2, "prune_slack": 0.5, "memory_budget": None}
+    assert fields_of(CvaeConfig, overrides) == {"epochs": 2}
+    assert fields_of(PlanConfig, overrides) == {"prune_slack": 0.5}
+    assert fields_of(MemoryConfig, overrides) == {"memory_budget": None}

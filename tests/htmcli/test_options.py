@@ -1,9 +1,13 @@
-"""The speed options as a user meets them: --precision and --workers refuse bad values in one line."""
+"""The speed and memory options as a user meets them: --precision and --workers refuse bad values in one
+line; the memory options stand on every training command and on run."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
+from stages.config import MemoryConfig, field_help
 from tests.htmcli.test_cli import assert_one_line_error, htm
 
 
@@ -20,3 +24,18 @@ def test_no_workers_is_one_line(tmp_path: Path) -> None:
         htm("collect", "--workers", "0", store=tmp_path / "s"), "--workers must be at least 1"
     )
     assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize(
+    "name", ["train-cvae", "train-cpc", "train-inverse", "train-classifier", "train-video", "run"]
+)
+def test_memory_options_take_their_help_from_the_config(name: str) -> None:
+    result = htm(name, "--help")
+    assert result.returncode == 0
+
+    def words(text: str) -> str:
+        """The text as one line, with the help's line breaks inside hyphenated words undone."""
+        return " ".join(text.split()).replace("- ", "-")
+
+    for field in ("memory_budget", "rotate_every"):
+        assert words(field_help(MemoryConfig, field)) in words(result.stdout)

@@ -16,6 +16,7 @@ CONFIGS = [
     config.PlanConfig,
     config.ExecuteConfig,
     config.EvaluateConfig,
+    config.MemoryConfig,
 ]
 
 
