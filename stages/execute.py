@@ -78,8 +78,6 @@ class Episode:
     """The graph's node images the plans were drawn from, for pictures of the plan; None without a graph."""
     densified_at: int | None = None
     """The step at which repeated stalls switched the episode to a denser graph (None: never)."""
-    densify_seconds: float = 0.0
-    """Wall time spent hallucinating and building the denser graph."""
 
     @property
     def steps(self) -> int:
@@ -220,12 +218,9 @@ def run_episode(
 
 def switch_to_denser(episode: Episode, densify: Densify, step: int) -> Planner:
     """The denser graph's planner; nodes avoided so far are of the old graph, so none is avoided now."""
-    started = time.perf_counter()
-    planner = densify()
-    episode.densify_seconds = time.perf_counter() - started
     episode.densified_at = step
     episode.avoided.clear()
-    return planner
+    return densify()
 
 
 def score_outcome(episode: Episode, domain: Domain, task: Task, limits: Limits) -> None:

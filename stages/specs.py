@@ -92,6 +92,11 @@ def _training_params(config: Any, seed: int, window: Window | None) -> dict[str,
     return params if window is None else params | window.as_params()
 
 
+def _with_cvae(dataset: ArtifactInfo, cvae: ArtifactInfo | None) -> dict[str, ArtifactInfo]:
+    """A training stage's inputs: its dataset, and the CVAE it starts from or samples, if any."""
+    return {"dataset": dataset} if cvae is None else {"dataset": dataset, "cvae": cvae}
+
+
 def cvae_spec(
     dataset: ArtifactInfo, config: CvaeConfig, seed: int, window: Window | None = None
 ) -> StageSpec:
@@ -107,8 +112,9 @@ def cpc_spec(
     window: Window | None = None,
 ) -> StageSpec:
     params = _training_params(config, seed, window)
-    inputs = {"dataset": dataset} if cvae is None else {"dataset": dataset, "cvae": cvae}
-    return StageSpec("train-cpc", "connectivity", CPC_VERSION, params, inputs, dataset.domain)
+    return StageSpec(
+        "train-cpc", "connectivity", CPC_VERSION, params, _with_cvae(dataset, cvae), dataset.domain
+    )
 
 
 def inverse_spec(
@@ -128,7 +134,7 @@ def classifier_spec(
     window: Window | None = None,
 ) -> StageSpec:
     params = _training_params(config, seed, window)
-    inputs = {"dataset": dataset} if cvae is None else {"dataset": dataset, "cvae": cvae}
+    inputs = _with_cvae(dataset, cvae)
     return StageSpec("train-classifier", "classifier", CLASSIFIER_VERSION, params, inputs, dataset.domain)
 
 
