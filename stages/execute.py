@@ -124,7 +124,8 @@ class Follower:
     ):
         self.planner, self.inverse, self.device = planner, inverse, device
         self.lookahead, self.margin = lookahead, margin
-        self.context = to_tensor(context[None], device)
+        self.size = int(inverse.hparams["image_size"])
+        self.context = to_tensor(resize(context, self.size)[None], device)
         self.target = 1
 
     def reach_threshold(self, plan: VisualPlan) -> float:
@@ -144,7 +145,7 @@ class Follower:
     @torch.no_grad()
     def act(self, obs: np.ndarray, plan: VisualPlan) -> np.ndarray:
         target = plan.images[self.advance(obs, plan)]
-        batch = to_tensor(np.stack([obs, target]), self.device)
+        batch = to_tensor(resize(np.stack([obs, target]), self.size), self.device)
         return self.inverse(batch[:1], batch[1:], self.context)[0].cpu().numpy()
 
 

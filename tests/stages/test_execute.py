@@ -70,6 +70,16 @@ def test_unpruned_plan_uses_an_above_uniform_link_threshold() -> None:
     assert follower.reach_threshold(plan_of(3, -np.inf)) == np.log(1 / 100)
 
 
+def test_the_inverse_model_gets_images_at_its_own_resolution() -> None:
+    """An energy model (and so the plan's images) at 16 px with an inverse model at 8 px."""
+    plan = VisualPlan(np.zeros((3, 16, 16, 3), np.uint8), [0, 1, 2], torch.zeros(3, 4), np.log(0.1), 1.0)
+    planner = ScriptedPlanner([row([], length=3)])
+    inverse = InverseModel(8, (4,), 2, 0.05)
+    follower = Follower(planner, inverse, np.zeros((16, 16, 3), np.uint8), CPU)  # type: ignore[arg-type]
+    action = follower.act(np.zeros((16, 16, 3), np.uint8), plan)
+    assert action.shape == (2,) and np.all(np.abs(action) <= 0.05)
+
+
 def settings(**execute: int) -> PlanningSettings:
     return PlanningSettings(
         HallucinateConfig(n_samples=30), GraphConfig(), PlanConfig(), ExecuteConfig(**execute), seed=0
