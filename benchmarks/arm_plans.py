@@ -5,7 +5,9 @@ Feasibility is judged from the plan's images alone (`stages.domains.arm.feasibil
 of every infeasible plan is written beside the evaluation as `<id>-infeasible-<task>.png`, and every
 failed execution's plan strip and video already lie there (`<id>-<task>-plan.png`, `<id>-<task>.mp4`).
 
-    python benchmarks/arm_plans.py EVALUATION.h5 [--dataset DATASET.h5]
+    python benchmarks/arm_plans.py EVALUATION.h5 [--method NAME] [--dataset DATASET.h5]
+
+An evaluation of several methods (`htm evaluate --methods ...`) is read for one of them (default htm).
 
 With `--dataset`, it also counts the dataset's frames with the block held and free.
 """
@@ -23,20 +25,31 @@ from stages.domains.arm.feasibility import check_plan
 from stages.images import display_size, save_png, strip
 
 
-def report(path: Path) -> list[str]:
+def task_groups(f: h5py.File, method: str) -> h5py.Group:
+    """The group holding the `task-NNN` groups of one method (an evaluation of several methods keeps
+    each under `methods/<name>`)."""
+    if "methods" not in f:
+        return f
+    if method not in f["methods"]:
+        raise SystemExit(f"the evaluation has no method {method!r}; it has {', '.join(f['methods'])}")
+    return f["methods"][method]
+
+
+def report(path: Path, method: str = "htm") -> list[str]:
     lines = [
         "| task | start | plan length | feasible | around the wall | success | final distance (m) |",
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     feasible = around = success = 0
     with h5py.File(path, "r") as f:
-        groups = sorted(name for name in f if name.startswith("task-"))
+        tasks = task_groups(f, method)
+        groups = sorted(name for name in tasks if name.startswith("task-"))
         for name in groups:
-            group = f[name]
+            group = tasks[name]
             plan = group["plan"][()]
             check = check_plan(plan)
             if not check.feasible:
-                target = path.with_name(f"{path.stem}-infeasible-{name[5:]}.png")
+                target = path.with_name(f"{path.stem}-{method}-infeasible-{name[5:]}.png")
                 save_png(target, strip(display_size(plan, 64)))
             held = "held" if bool(group.attrs["start_held"]) else "free"
             reached = bool(group.attrs["success"])
@@ -66,9 +79,10 @@ def _yes(flag: bool) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("evaluation", type=Path, help="an arm evaluation artifact (.h5)")
+    parser.add_argument("--method", default="htm", help="the method to read (default htm)")
     parser.add_argument("--dataset", type=Path, help="an arm dataset artifact (.h5)")
     args = parser.parse_args()
-    print("\n".join(report(args.evaluation)))
+    print("\n".join(report(args.evaluation, args.method)))
     if args.dataset is not None:
         print(frame_counts(args.dataset))
 
