@@ -1,0 +1,100 @@
+"""Plan the arm's 14 test tasks over dataset frames with one energy model, without executing them, and say
+which first plans are feasible; also how the model scores steps across the wall against steps beside it.
+
+A quick look at a connectivity model (seconds, against minutes for `htm evaluate`):
+
+    python benchmarks/arm_plan_check.py STORE [--connectivity ID] [--count 1000] [--strips DIR]
+
+The frames are drawn as `htm evaluate` draws them (seed 0). For the wall figures, pairs of held-block
+frames whose hands lie at x < 0.1 (in front of the wall) are grouped by the hands' distance; each line
+gives the mean normalised log p(i -> j) of the pairs on opposite sides of the wall and of those on the same
+side. A model that knows the wall scores the first far below the second.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import h5py
+import numpy as np
+import torch
+
+from artifacts.store import Store
+from stages.build_graph import embed
+from stages.config import PlanConfig
+from stages.domains.arm import geometry
+from stages.domains.arm.domain import ArmDomain, is_held
+from stages.domains.arm.feasibility import check_plan
+from stages.frame_nodes import draw_frames
+from stages.images import display_size, resize, save_png, strip
+from stages.models import load_connectivity
+from stages.plan import Graph, Planner
+from stages.planning import normalised_log_scores
+from stages.tasks import held_out_tasks, render_task
+
+CPU = torch.device("cpu")
+DISTANCE_BANDS = ((0.08, 0.12), (0.12, 0.16), (0.16, 0.20))
+
+
+def wall_lines(log_p: np.ndarray, states: np.ndarray) -> list[str]:
+    held = np.nonzero([is_held(state) for state in states])[0]
+    hands = states[held, :2]
+    distance = np.hypot(*(hands[:, None] - hands[None]).transpose(2, 0, 1))
+    side = np.array([geometry.wall_side(hand) for hand in hands])
+    in_front = (hands[:, 0] < 0.1)[:, None] & (hands[:, 0] < 0.1)[None]
+    across = (side[:, None] != side[None]) & in_front
+    beside = (side[:, None] == side[None]) & in_front
+    pairs = log_p[np.ix_(held, held)]
+    lines = []
+    for low, high in DISTANCE_BANDS:
+        band = (distance >= low) & (distance < high)
+        a, b = pairs[band & across], pairs[band & beside]
+        lines.append(
+            f"hands {low:.2f}-{high:.2f} m apart: across the wall {a.mean():.2f} ({a.size} pairs), "
+            f"same side {b.mean():.2f} ({b.size} pairs)"
+        )
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("store", type=Path)
+    parser.add_argument("--connectivity", help="id or path (default: the newest)")
+    parser.add_argument("--count", type=int, default=1000, help="dataset frames as nodes")
+    parser.add_argument("--strips", type=Path, help="write each first plan's strip here")
+    args = parser.parse_args()
+
+    store = Store(args.store)
+    info = store.resolve(args.connectivity, "connectivity", "arm")
+    size = int(info.params["image_size"])
+    model = load_connectivity(info, CPU)
+    images, flat, context = draw_frames(store.resolve(None, "dataset", "arm"), args.count, 0)
+    with h5py.File(store.resolve(None, "dataset", "arm").path, "r") as f:
+        states = f["states"][()].reshape(-1, 4)[flat]
+    nodes, context = resize(images, size), resize(context, size)
+    with torch.no_grad():
+        z = embed(model, nodes, context, CPU)
+        log_scores = model.log_scores(z, z).double().numpy()
+    print(f"{info.id} ({size} px), {args.count} frames as nodes")
+    print("\n".join(wall_lines(normalised_log_scores(log_scores), states)))
+
+    planner = Planner(Graph(nodes, context, z, log_scores), model, "density", PlanConfig(), CPU)
+    domain = ArmDomain()
+    feasible = 0
+    for index, task in enumerate(held_out_tasks("arm", 14)):
+        _, start, goal = render_task(domain, task)
+        plan = planner.plan(resize(start, size), resize(goal, size))
+        check = check_plan(plan.images)
+        feasible += check.feasible
+        start_kind = "held" if is_held(task.start) else "free"
+        fault = check.problems[0] if check.problems else ""
+        print(f"task {index:2d} {start_kind} {len(plan.nodes):2d} images feasible={check.feasible} {fault}")
+        if args.strips is not None:
+            save_png(args.strips / f"plan-{index:03d}.png", strip(display_size(plan.images, 64)))
+    print(f"feasible first plans: {feasible}/14")
+    domain.close()
+
+
+if __name__ == "__main__":
+    main()
