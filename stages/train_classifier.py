@@ -23,7 +23,7 @@ from stages.nets import Connectivity
 from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import classifier_spec
-from stages.training import model_writer, train
+from stages.training import model_writer, train_stage
 from stages.window import plan_window
 
 
@@ -117,19 +117,8 @@ def train_classifier(
         if init is not None:
             model.init_encoder_from(load_cvae(init, device))
         prepare(model, config.precision)
-        result = train(
-            model,
-            classifier_step(model, frames, config, device),
-            epochs=config.epochs,
-            batches_per_epoch=config.batches_per_epoch,
-            lr=config.lr,
-            seed=seed,
-            work_dir=work.work_dir,
-            label="train-classifier",
-            precision=config.precision,
-            before_update=frames.at_update,
-        )
-        work.resumed = result.resumed_from_epoch > 0
+        step = classifier_step(model, frames, config, device)
+        result = train_stage(model, step, config, seed, work, "train-classifier", frames.at_update)
         work.summary = {
             "accuracy": round(held_out_accuracy(model, frames, config, device), 4),
             "resumed_from_epoch": result.resumed_from_epoch,

@@ -19,7 +19,7 @@ from stages.nets import CVAE, Connectivity
 from stages.precision import autocast, full_precision, prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import cpc_spec
-from stages.training import model_writer, train
+from stages.training import model_writer, train_stage
 from stages.window import plan_window
 
 HELD_OUT_PER_CONTEXT = 16
@@ -234,19 +234,8 @@ def train_cpc(
                 banks = make_banks(cvae, frames, config, seed, device)
         negatives = banks.samples if banks is not None and config.hallucinated_negatives else None
         plausibility_banks = banks if config.plausibility_weight > 0 else None
-        result = train(
-            model,
-            cpc_step(model, frames, negatives, plausibility_banks, config, device),
-            epochs=config.epochs,
-            batches_per_epoch=config.batches_per_epoch,
-            lr=config.lr,
-            seed=seed,
-            work_dir=work.work_dir,
-            label="train-cpc",
-            precision=config.precision,
-            before_update=frames.at_update,
-        )
-        work.resumed = result.resumed_from_epoch > 0
+        step = cpc_step(model, frames, negatives, plausibility_banks, config, device)
+        result = train_stage(model, step, config, seed, work, "train-cpc", frames.at_update)
         work.summary = {
             "accuracy": round(held_out_accuracy(model, frames, negatives, config, device), 4),
             "resumed_from_epoch": result.resumed_from_epoch,

@@ -14,7 +14,7 @@ from stages.nets import CVAE
 from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import cvae_spec
-from stages.training import model_writer, train
+from stages.training import model_writer, train_stage
 from stages.window import plan_window
 
 
@@ -71,19 +71,8 @@ def train_cvae(
         model = prepare(
             CVAE(config.image_size, config.latent_dim, config.channels).to(device), config.precision
         )
-        result = train(
-            model,
-            cvae_step(model, frames, config, device),
-            epochs=config.epochs,
-            batches_per_epoch=config.batches_per_epoch,
-            lr=config.lr,
-            seed=seed,
-            work_dir=work.work_dir,
-            label="train-cvae",
-            precision=config.precision,
-            before_update=frames.at_update,
-        )
-        work.resumed = result.resumed_from_epoch > 0
+        step = cvae_step(model, frames, config, device)
+        result = train_stage(model, step, config, seed, work, "train-cvae", frames.at_update)
         work.summary = {
             **held_out_metrics(model, frames, config, device),
             "resumed_from_epoch": result.resumed_from_epoch,

@@ -14,7 +14,7 @@ from stages.nets import InverseModel
 from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import inverse_spec
-from stages.training import model_writer, train
+from stages.training import model_writer, train_stage
 from stages.window import plan_window
 
 
@@ -79,19 +79,8 @@ def train_inverse(
         torch.manual_seed(seed)
         model = InverseModel(config.image_size, config.channels, meta["action_dim"], meta["action_bound"])
         prepare(model.to(device), config.precision)
-        result = train(
-            model,
-            inverse_step(model, frames, config, device),
-            epochs=config.epochs,
-            batches_per_epoch=config.batches_per_epoch,
-            lr=config.lr,
-            seed=seed,
-            work_dir=work.work_dir,
-            label="train-inverse",
-            precision=config.precision,
-            before_update=frames.at_update,
-        )
-        work.resumed = result.resumed_from_epoch > 0
+        step = inverse_step(model, frames, config, device)
+        result = train_stage(model, step, config, seed, work, "train-inverse", frames.at_update)
         work.summary = {
             "action_error": round(held_out_error(model, frames, config, device), 4),
             "resumed_from_epoch": result.resumed_from_epoch,

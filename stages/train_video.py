@@ -13,7 +13,7 @@ from stages.data import Frames, float_images, load_frames
 from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import video_spec
-from stages.training import model_writer, train
+from stages.training import model_writer, train_stage
 from stages.video_net import VideoPredictor
 from stages.window import plan_window
 
@@ -78,19 +78,8 @@ def train_video(
             config.image_size, config.channels, meta["action_dim"], meta["action_bound"], config.latent_dim
         )
         prepare(model.to(device), config.precision)
-        result = train(
-            model,
-            video_step(model, frames, config, device),
-            epochs=config.epochs,
-            batches_per_epoch=config.batches_per_epoch,
-            lr=config.lr,
-            seed=seed,
-            work_dir=work.work_dir,
-            label="train-video",
-            precision=config.precision,
-            before_update=frames.at_update,
-        )
-        work.resumed = result.resumed_from_epoch > 0
+        step = video_step(model, frames, config, device)
+        result = train_stage(model, step, config, seed, work, "train-video", frames.at_update)
         work.summary = {
             "final_frame_mse": round(held_out_error(model, frames, config, device), 5),
             "resumed_from_epoch": result.resumed_from_epoch,

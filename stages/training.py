@@ -6,6 +6,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Protocol
 
 import h5py
 import numpy as np
@@ -14,6 +15,7 @@ import torch
 from artifacts.h5io import write_array, write_module
 from stages import progress
 from stages.precision import autocast
+from stages.runner import Work
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -113,6 +115,46 @@ def train(
     if before_update is not None:
         before_update(total - 1)
     model.eval()
+    return result
+
+
+class TrainingConfig(Protocol):
+    """What every training stage's config has."""
+
+    @property
+    def epochs(self) -> int: ...
+    @property
+    def batches_per_epoch(self) -> int: ...
+    @property
+    def lr(self) -> float: ...
+    @property
+    def precision(self) -> str: ...
+
+
+def train_stage(
+    model: torch.nn.Module,
+    step: Callable[[np.random.Generator, float], torch.Tensor],
+    config: TrainingConfig,
+    seed: int,
+    work: Work,
+    label: str,
+    before_update: Callable[[int], None] | None,
+) -> TrainResult:
+    """`train` as a training stage runs it: lengths, rate and precision from the stage's config, checkpoints
+    in its work folder, and the work marked as resumed when it continued an interrupted run."""
+    result = train(
+        model,
+        step,
+        epochs=config.epochs,
+        batches_per_epoch=config.batches_per_epoch,
+        lr=config.lr,
+        seed=seed,
+        work_dir=work.work_dir,
+        label=label,
+        precision=config.precision,
+        before_update=before_update,
+    )
+    work.resumed = result.resumed_from_epoch > 0
     return result
 
 
