@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from artifacts.errors import HtmError
-from artifacts.h5io import write_array, write_images
+from artifacts.h5io import write_array, write_images, write_json_attr
 from artifacts.store import ArtifactInfo, Store
 from stages import progress
 from stages.config import ExecuteConfig
@@ -334,6 +334,7 @@ def write_episode(group: h5py.Group, episode: Episode, with_frames: bool) -> Non
     write_images(group, "plan", episode.plans[0].images)
     for name, value in episode.summary().items():
         group.attrs[name] = value
+    write_json_attr(group, "labels", sorted(episode.labels))
 
 
 def execute(

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import h5py
+import numpy as np
 
 from artifacts.h5io import read_json_attr
 from artifacts.store import ArtifactInfo
@@ -44,7 +45,8 @@ class TaskResult:
     success: bool
     final_distance: float
     steps: int
-    blocked: bool
+    labels: dict[str, Any]
+    """The task's labels from its domain (e.g. blocked, difficulty, start_held)."""
 
 
 @dataclass(frozen=True)
@@ -61,7 +63,7 @@ class Evaluation:
             methods = read_json_attr(f, "methods", ["htm"])
             groups = {name: f[f"methods/{name}"] if "methods" in f else f for name in methods}
             descriptions = {name: str(g.attrs.get("description", "HTM")) for name, g in groups.items()}
-            results = {name: _task_results(g) for name, g in groups.items()}
+            results = {name: task_results(g) for name, g in groups.items()}
         return cls(info, methods, descriptions, info.summary.get("methods", {}), results)
 
     @property
@@ -69,17 +71,32 @@ class Evaluation:
         return self.info.domain
 
 
-def _task_results(group: h5py.Group) -> list[TaskResult]:
+def task_results(group: h5py.Group) -> list[TaskResult]:
     tasks = sorted(name for name in group if name.startswith("task-"))
     return [
         TaskResult(
             bool(group[t].attrs["success"]),
             float(group[t].attrs["final_distance"]),
             int(group[t].attrs["steps"]),
-            bool(group[t].attrs.get("blocked", False)),
+            _labels(group[t]),
         )
         for t in tasks
     ]
+
+
+def _labels(task: h5py.Group) -> dict[str, Any]:
+    """A task's labels; evaluations written before their names were listed have at most `blocked`."""
+    default = ["blocked"] if "blocked" in task.attrs else []
+    return {name: task.attrs[name] for name in read_json_attr(task, "labels", default)}
+
+
+def describe_labels(labels: dict[str, Any]) -> str:
+    """`blocked: yes`, `difficulty: hard, cells: 6`: a task's labels as a heading reads them."""
+    parts = []
+    for name, value in labels.items():
+        shown = ("yes" if value else "no") if isinstance(value, bool | np.bool_) else str(value)
+        parts.append(f"{name.replace('_', ' ')}: {shown}")
+    return ", ".join(parts)
 
 
 def pooled(evaluations: list[Evaluation]) -> dict[str, dict[str, Any]]:
@@ -184,7 +201,7 @@ def _task_sections(evaluation: Evaluation, media: dict[tuple[str, int], dict[str
     sections = []
     n_tasks = len(next(iter(evaluation.results.values())))
     for i in range(n_tasks):
-        blocked = evaluation.results[evaluation.methods[0]][i].blocked
+        labels = evaluation.results[evaluation.methods[0]][i].labels
         cells = []
         for name in evaluation.methods:
             result = evaluation.results[name][i]
@@ -203,8 +220,8 @@ def _task_sections(evaluation: Evaluation, media: dict[tuple[str, int], dict[str
                 f'<div class="method"><b>{html.escape(name)}</b>: {verdict}, distance '
                 f"{result.final_distance:.3f}, {result.steps} steps<br>{' '.join(images)}{strip_html}</div>"
             )
-        kind = "straight line blocked" if blocked else "straight line open"
-        sections.append(f'<h3 id="task-{i}">Task {i} ({kind})</h3><div class="task">{"".join(cells)}</div>')
+        kind = f" ({html.escape(describe_labels(labels))})" if labels else ""
+        sections.append(f'<h3 id="task-{i}">Task {i}{kind}</h3><div class="task">{"".join(cells)}</div>')
     return "".join(sections)
 
 

@@ -4,6 +4,9 @@ from stages.methods.graph import GraphMethod
 
 METHODS = [
     GraphMethod(
-        "htm", "HTM: CVAE hallucinations, CPC energy edges, normalised 1/f weights (the settings')", "cpc"
+        "htm",
+        "HTM: CPC energy edges between CVAE hallucinations (dataset frames in a domain with one "
+        "environment), normalised 1/f weights (the settings')",
+        "cpc",
     )
 ]

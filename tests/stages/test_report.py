@@ -1,9 +1,12 @@
 from pathlib import Path
 
+import h5py
+import numpy as np
 import pytest
 
+from artifacts.h5io import write_json_attr
 from artifacts.store import ArtifactInfo
-from stages.report import Evaluation, pooled, results_markdown
+from stages.report import Evaluation, describe_labels, pooled, results_markdown, task_results
 
 
 def evaluation(seed: int, htm_success: float, vf_success: float) -> Evaluation:
@@ -48,3 +51,19 @@ def test_markdown_lists_each_method_with_the_papers_figure() -> None:
     text = results_markdown("wall", table, {"htm": 0.95}, ["evaluation-0"])
     assert "| htm | 0.900 |" in text and text.splitlines()[-2].endswith("| 0.95 |")
     assert text.splitlines()[-1].startswith("| vf-mse | 0.200 |") and text.endswith("| n/a |\n")
+
+
+def test_task_headings_show_each_domains_own_labels(tmp_path: Path) -> None:
+    with h5py.File(tmp_path / "e.h5", "w") as f:
+        for index, labels in enumerate(({"start_held": False}, {"difficulty": "hard", "cells": "6"})):
+            task = f.create_group(f"task-{index:03d}")
+            task.attrs.update({"success": True, "final_distance": 0.01, "steps": 5, **labels})
+            write_json_attr(task, "labels", sorted(labels))
+        old = f.create_group("task-002")  # written before the label names were listed
+        old.attrs.update({"success": False, "final_distance": 0.5, "steps": 9, "blocked": np.True_})
+        results = task_results(f)
+    assert [describe_labels(r.labels) for r in results] == [
+        "start held: no",
+        "cells: 6, difficulty: hard",
+        "blocked: yes",
+    ]
