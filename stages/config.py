@@ -52,6 +52,10 @@ class CvaeConfig:
     """Fraction of training over which the KL weight ramps from 0 to 1."""
     free_bits: float = 0.5
     """Nats per latent dimension (batch mean) the KL term leaves unpenalised during the warm-up."""
+    decoder: str = "paint"
+    """`paint`: a convolutional decoder paints the agent over the context image; `object`: the context's own
+    agent (what differs from the scene's median background) is moved and turned to the pose in z, for a
+    domain whose scene stays while the agent's shape changes between contexts."""
     precision: str = "auto"
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""
@@ -342,11 +346,14 @@ def _domain_preset_values(cls: type, preset: str, domain: str) -> dict[str, Any]
 
 
 def as_params(config: Any) -> dict[str, Any]:
-    """A config as cache-key parameters. A `precision` of fp32 is left out: float32 is the arithmetic of
-    the stages from before precision was a setting, so their keys (and a store made then) stay valid."""
+    """A config as cache-key parameters. A `precision` of fp32 and a CVAE `decoder` of `paint` are left
+    out: they are what the stages did before these were settings, so their keys (and a store made then)
+    stay valid."""
     params = {name: list(v) if isinstance(v, tuple) else v for name, v in dataclasses.asdict(config).items()}
     if params.get("precision") == "fp32":
         del params["precision"]
+    if params.get("decoder") == "paint":
+        del params["decoder"]
     return params
 
 

@@ -218,11 +218,26 @@ class InverseModel(nn.Module):
         return self.action_bound * torch.tanh(self.head(x))
 
 
+DECODERS = ("paint", "object")
+
+
+def make_cvae(image_size: int, latent_dim: int, channels: tuple[int, ...], decoder: str) -> CVAE:
+    if decoder == "object":
+        from stages.object_cvae import ObjectCVAE
+
+        return ObjectCVAE(image_size, latent_dim, channels)
+    if decoder != "paint":
+        raise ValueError(f"unknown CVAE decoder {decoder!r}; choose one of {', '.join(DECODERS)}")
+    return CVAE(image_size, latent_dim, channels)
+
+
 def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
     """Rebuild a network from the hyperparameters stored beside its weights."""
     channels = tuple(hparams["channels"])
     if kind == "cvae":
-        return CVAE(hparams["image_size"], hparams["latent_dim"], channels)
+        return make_cvae(
+            hparams["image_size"], hparams["latent_dim"], channels, hparams.get("decoder", "paint")
+        )
     if kind in ("connectivity", "classifier"):
         return Connectivity(hparams["image_size"], hparams["z_dim"], channels)
     if kind == "inverse":

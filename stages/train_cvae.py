@@ -7,10 +7,12 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
+from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.config import NO_BUDGET, CvaeConfig, MemoryConfig
 from stages.data import Frames, float_images, load_frames
-from stages.nets import CVAE
+from stages.nets import CVAE, DECODERS, make_cvae
+from stages.object_cvae import BACKGROUND_FRAMES, ObjectCVAE
 from stages.precision import prepare, resolved
 from stages.runner import StageOutcome, Work, Writer, run_stage
 from stages.specs import cvae_spec
@@ -52,6 +54,13 @@ def held_out_metrics(
     return {"recon_mse": round(mse, 6), "kl": round(float(kl.sum(1).mean()), 4)}
 
 
+def background_sample(frames: Frames, device: torch.device) -> torch.Tensor:
+    """Up to BACKGROUND_FRAMES training context images, the same ones for a given dataset."""
+    n = len(frames.contexts)
+    chosen = np.random.default_rng(0).choice(n, size=min(n, BACKGROUND_FRAMES), replace=False)
+    return float_images(frames.contexts[np.sort(chosen)], device)
+
+
 def train_cvae(
     store: Store,
     dataset: ArtifactInfo,
@@ -61,6 +70,8 @@ def train_cvae(
     force: bool = False,
     memory: MemoryConfig = NO_BUDGET,
 ) -> StageOutcome:
+    if config.decoder not in DECODERS:
+        raise HtmError(f"unknown --decoder {config.decoder!r}; choose one of {', '.join(DECODERS)}")
     config = resolved(config, device.type)
     window = plan_window(dataset, config.image_size, memory)
     spec = cvae_spec(dataset, config, seed, window)
@@ -68,9 +79,10 @@ def train_cvae(
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size, window)
         torch.manual_seed(seed)
-        model = prepare(
-            CVAE(config.image_size, config.latent_dim, config.channels).to(device), config.precision
-        )
+        model = make_cvae(config.image_size, config.latent_dim, config.channels, config.decoder).to(device)
+        if isinstance(model, ObjectCVAE):
+            model.set_background(background_sample(frames, device))
+        prepare(model, config.precision)
         step = cvae_step(model, frames, config, device)
         result = train_stage(model, step, config, seed, work, "train-cvae", frames.at_update)
         work.summary = {

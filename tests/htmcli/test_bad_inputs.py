@@ -67,6 +67,10 @@ CASES: dict[str, tuple[object, str]] = {
     "zero contexts": (lambda i: ["collect", "--contexts", "0"], "--contexts must be at least 1"),
     "zero epochs": (lambda i: ["train-cvae", "--epochs", "0"], "--epochs must be at least 1"),
     "zero sigma": (lambda i: ["train-cvae", "--sigma", "0"], "--sigma must be more than 0"),
+    "unknown decoder": (
+        lambda i: ["train-cvae", "--preset", "tiny", "--decoder", "warp"],
+        "unknown --decoder 'warp'; choose one of paint, object",
+    ),
     "zero max k": (lambda i: ["train-cpc", "--max-k", "0"], "--max-k must be at least 1"),
     "min k above max k": (
         lambda i: ["train-cpc", "--min-k", "3", "--max-k", "2"],

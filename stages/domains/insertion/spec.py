@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
-from stages.config import CollectConfig
+from stages.config import CollectConfig, CvaeConfig
 from stages.domains.base import DomainSpec
 from stages.domains.insertion.shapes import MAX_CELLS
 
 CONTEXT_DIM = 1 + 2 * MAX_CELLS
 """A shape as a vector: its cell count, then the (x, y) of each cell, zero-padded."""
+
+_OBJECT_DECODER = {"decoder": "object"}
+"""The table and the wall are the same in every context and only the agent's shape changes: the CVAE
+moves and turns the context's own agent instead of painting one."""
 
 SPEC = DomainSpec(
     name="insertion",
@@ -20,7 +24,14 @@ SPEC = DomainSpec(
     max_steps=400,
     replan_every=80,
     presets={
-        "quick": {CollectConfig: {"n_contexts": 100, "n_trajectories": 20, "trajectory_length": 25}},
-        "paper": {CollectConfig: {"n_contexts": 360, "n_trajectories": 20, "trajectory_length": 50}},
+        "tiny": {CvaeConfig: _OBJECT_DECODER},
+        "quick": {
+            CollectConfig: {"n_contexts": 100, "n_trajectories": 20, "trajectory_length": 25},
+            CvaeConfig: _OBJECT_DECODER,
+        },
+        "paper": {
+            CollectConfig: {"n_contexts": 360, "n_trajectories": 20, "trajectory_length": 50},
+            CvaeConfig: _OBJECT_DECODER,
+        },
     },
 )
