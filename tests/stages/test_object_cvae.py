@@ -45,7 +45,8 @@ def test_the_posterior_places_the_agent_where_it_is_seen() -> None:
     model = model_with_background()
     moved = scene([(r + 5, c + 3) for r, c in L_SHAPE])
     mu, _ = model.posterior_params(moved, scene(L_SHAPE))
-    centre = pixel_position(np.mean([r for r, _ in L_SHAPE]) + 5, np.mean([c for _, c in L_SHAPE]) + 3)
+    rows, cols = zip(*L_SHAPE, strict=True)
+    centre = pixel_position(float(np.mean(rows)) + 5, float(np.mean(cols)) + 3)
     torch.testing.assert_close(mu[0, :2], centre, atol=0.02, rtol=0)
 
 
