@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import torch
+from torch import nn
 from torch.nn import functional as F
 
 from stages.nets import CVAE, LOGVAR_RANGE, ConvEncoder
@@ -23,6 +24,8 @@ AGENT_SHARPNESS = 100.0
 POSE_LOGVAR = 2 * math.log(0.02)
 """Log-variance of q(z | o, c) in the three pose dimensions: the pose is seen in o, so the posterior is
 narrow there (2% of the image), and the prior alone learns how poses spread in a context."""
+PRIOR_LOGVAR = 2 * math.log(0.5)
+"""Initial log-variance of the prior: half the image either way."""
 BACKGROUND_FRAMES = 512
 """Training context images whose per-pixel median is the background."""
 
@@ -58,6 +61,11 @@ class ObjectCVAE(CVAE):
         super().__init__(image_size, latent_dim, channels)
         self.hparams["decoder"] = "object"
         self.turn = ConvEncoder(6, image_size, channels, 2)
+        self.pose_prior = nn.Parameter(
+            torch.stack([torch.zeros(latent_dim), torch.full((latent_dim,), PRIOR_LOGVAR)])
+        )
+        """Mean and log-variance of p(z): where agents stand and how they turn is the same in every context
+        (the scene stays), and a prior computed from the context drifted off the table on some seeds."""
         self.background: torch.Tensor
         self.grid: torch.Tensor
         self.register_buffer("background", torch.full((3, image_size, image_size), 0.5))
@@ -106,30 +114,26 @@ class ObjectCVAE(CVAE):
     def losses(
         self, obs: torch.Tensor, context: torch.Tensor, sigma: float
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        h = self.context_encoder(context)
         q_mu, q_logvar = self.posterior_params(obs, context)
-        p_mu, p_logvar = self.prior(h).float().chunk(2, dim=1)
+        p_mu, p_logvar = self.pose_prior[:1], self.pose_prior[1:]
         q_logvar, p_logvar = soft_clamp(q_logvar), soft_clamp(p_logvar)
         z = q_mu + torch.randn_like(q_mu) * (0.5 * q_logvar).exp()
         nll = ((self.render(z, context) - obs.float()) ** 2).flatten(1).sum(1) / (2 * sigma**2)
         kl = 0.5 * (p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu) ** 2) / p_logvar.exp() - 1)
         return nll, kl
 
-    def _prior_sample(self, h: torch.Tensor, noise: torch.Tensor) -> torch.Tensor:
-        p_mu, p_logvar = self.prior(h).float().chunk(2, dim=1)
-        return p_mu + noise * (0.5 * soft_clamp(p_logvar)).exp()
+    def _prior_sample(self, noise: torch.Tensor) -> torch.Tensor:
+        return self.pose_prior[0] + noise * (0.5 * soft_clamp(self.pose_prior[1])).exp()
 
     @torch.no_grad()
     def sample(self, context: torch.Tensor, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
-        h = self.context_encoder(context)
         noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
-        return self.render(self._prior_sample(h.expand(n, -1), noise), context)
+        return self.render(self._prior_sample(noise), context)
 
     @torch.no_grad()
     def sample_batch(self, contexts: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
-        h = self.context_encoder(contexts)
         noise = torch.randn(len(contexts), self.latent_dim, generator=generator, device=contexts.device)
-        return self.render(self._prior_sample(h, noise), contexts)
+        return self.render(self._prior_sample(noise), contexts)
 
     def _decode_posterior_mean(
         self, images: torch.Tensor, contexts: torch.Tensor, h: torch.Tensor
