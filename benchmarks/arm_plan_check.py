@@ -5,8 +5,9 @@ A quick look at a connectivity model (seconds, against minutes for `htm evaluate
 
     python benchmarks/arm_plan_check.py STORE [--connectivity ID] [--count 1000] [--strips DIR]
 
-The frames are drawn as `htm evaluate` draws them (seed 0). For the wall figures, pairs of held-block
-frames whose hands lie at x < 0.1 (in front of the wall) are grouped by the hands' distance; each line
+The frames are drawn from the model's training dataset as `htm evaluate` draws them (seed 0). For the
+wall figures, pairs of held-block frames whose hands lie at x < 0.1 (in front of the wall) are grouped by
+the hands' distance; each line
 gives the mean normalised log p(i -> j) of the pairs on opposite sides of the wall and of those on the same
 side. A model that knows the wall scores the first far below the second.
 """
@@ -69,8 +70,11 @@ def main() -> None:
     info = store.resolve(args.connectivity, "connectivity", "arm")
     size = int(info.params["image_size"])
     model = load_connectivity(info, CPU)
-    images, flat, context = draw_frames(store.resolve(None, "dataset", "arm"), args.count, 0)
-    with h5py.File(store.resolve(None, "dataset", "arm").path, "r") as f:
+    dataset = store.find("dataset", info.inputs["dataset"]["key"])
+    if dataset is None:
+        raise SystemExit(f"the dataset that {info.id} was trained on is not in {args.store}")
+    images, flat, context = draw_frames(dataset, args.count, 0)
+    with h5py.File(dataset.path, "r") as f:
         states = f["states"][()].reshape(-1, 4)[flat]
     nodes, context = resize(images, size), resize(context, size)
     with torch.no_grad():

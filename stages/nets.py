@@ -88,6 +88,13 @@ class ContextDecoder(nn.Module):
         return F.conv2d(x, mix.weight[:, :features], None, padding=mix.padding) + shared
 
 
+def gaussian_kl(
+    q_mu: torch.Tensor, q_logvar: torch.Tensor, p_mu: torch.Tensor, p_logvar: torch.Tensor
+) -> torch.Tensor:
+    """KL(q || p) of diagonal Gaussians, per element."""
+    return 0.5 * (p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu) ** 2) / p_logvar.exp() - 1)
+
+
 class CVAE(nn.Module):
     """p(o | c) = sum_z p(o | z, c) p(z | c), with a learned prior on the context and q(z | o, c)."""
 
@@ -117,8 +124,7 @@ class CVAE(nn.Module):
         z = q_mu + torch.randn_like(q_mu) * (0.5 * q_logvar).exp()
         recon = self.decoder(z, h, context).float()
         nll = ((recon - obs) ** 2).flatten(1).sum(1) / (2 * sigma**2)
-        kl = 0.5 * (p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu) ** 2) / p_logvar.exp() - 1)
-        return nll, kl
+        return nll, gaussian_kl(q_mu, q_logvar, p_mu, p_logvar)
 
     @torch.no_grad()
     def sample(self, context: torch.Tensor, n: int, generator: torch.Generator | None = None) -> torch.Tensor:

@@ -15,7 +15,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from stages.nets import CVAE, LOGVAR_RANGE, ConvEncoder
+from stages.nets import CVAE, LOGVAR_RANGE, ConvEncoder, gaussian_kl
 
 AGENT_DISTANCE = 0.1
 """Squared RGB distance (colours in [0, 1]) from the background at which a pixel is half agent."""
@@ -119,21 +119,23 @@ class ObjectCVAE(CVAE):
         q_logvar, p_logvar = soft_clamp(q_logvar), soft_clamp(p_logvar)
         z = q_mu + torch.randn_like(q_mu) * (0.5 * q_logvar).exp()
         nll = ((self.render(z, context) - obs.float()) ** 2).flatten(1).sum(1) / (2 * sigma**2)
-        kl = 0.5 * (p_logvar - q_logvar + (q_logvar.exp() + (q_mu - p_mu) ** 2) / p_logvar.exp() - 1)
-        return nll, kl
+        return nll, gaussian_kl(q_mu, q_logvar, p_mu, p_logvar)
 
     def _prior_sample(self, noise: torch.Tensor) -> torch.Tensor:
         return self.pose_prior[0] + noise * (0.5 * soft_clamp(self.pose_prior[1])).exp()
 
-    @torch.no_grad()
-    def sample(self, context: torch.Tensor, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
+    def _render_prior(self, n: int, context: torch.Tensor, generator: torch.Generator | None) -> torch.Tensor:
+        """n poses from the prior, each rendered in the shared context or in its own."""
         noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
         return self.render(self._prior_sample(noise), context)
 
     @torch.no_grad()
+    def sample(self, context: torch.Tensor, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
+        return self._render_prior(n, context, generator)
+
+    @torch.no_grad()
     def sample_batch(self, contexts: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
-        noise = torch.randn(len(contexts), self.latent_dim, generator=generator, device=contexts.device)
-        return self.render(self._prior_sample(noise), contexts)
+        return self._render_prior(len(contexts), contexts, generator)
 
     def _decode_posterior_mean(
         self, images: torch.Tensor, contexts: torch.Tensor, h: torch.Tensor

@@ -85,23 +85,30 @@ def collect_spec(domain: str, config: CollectConfig, seed: int) -> StageSpec:
     return StageSpec("collect", "dataset", COLLECT_VERSION, params, domain=domain)
 
 
-def _training_params(config: Any, seed: int, window: Window | None) -> dict[str, Any]:
-    """A training stage's parameters; a window of contexts enters them only when the dataset's frames
-    exceed the memory budget, so a budget they fit leaves the key as it is without one."""
+def _training_spec(
+    stage: str,
+    kind: str,
+    version: int,
+    dataset: ArtifactInfo,
+    cvae: ArtifactInfo | None,
+    config: Any,
+    seed: int,
+    window: Window | None,
+) -> StageSpec:
+    """A training stage's spec. Its inputs are the dataset and the CVAE it starts from or samples, if any;
+    a window of contexts enters its parameters only when the dataset's frames exceed the memory budget, so
+    a budget they fit leaves the key as it is without one."""
     params = {**as_params(config), "seed": seed}
-    return params if window is None else params | window.as_params()
-
-
-def _with_cvae(dataset: ArtifactInfo, cvae: ArtifactInfo | None) -> dict[str, ArtifactInfo]:
-    """A training stage's inputs: its dataset, and the CVAE it starts from or samples, if any."""
-    return {"dataset": dataset} if cvae is None else {"dataset": dataset, "cvae": cvae}
+    if window is not None:
+        params |= window.as_params()
+    inputs = {"dataset": dataset} if cvae is None else {"dataset": dataset, "cvae": cvae}
+    return StageSpec(stage, kind, version, params, inputs, dataset.domain)
 
 
 def cvae_spec(
     dataset: ArtifactInfo, config: CvaeConfig, seed: int, window: Window | None = None
 ) -> StageSpec:
-    params = _training_params(config, seed, window)
-    return StageSpec("train-cvae", "cvae", CVAE_VERSION, params, {"dataset": dataset}, dataset.domain)
+    return _training_spec("train-cvae", "cvae", CVAE_VERSION, dataset, None, config, seed, window)
 
 
 def cpc_spec(
@@ -111,19 +118,13 @@ def cpc_spec(
     seed: int,
     window: Window | None = None,
 ) -> StageSpec:
-    params = _training_params(config, seed, window)
-    return StageSpec(
-        "train-cpc", "connectivity", CPC_VERSION, params, _with_cvae(dataset, cvae), dataset.domain
-    )
+    return _training_spec("train-cpc", "connectivity", CPC_VERSION, dataset, cvae, config, seed, window)
 
 
 def inverse_spec(
     dataset: ArtifactInfo, config: InverseConfig, seed: int, window: Window | None = None
 ) -> StageSpec:
-    params = _training_params(config, seed, window)
-    return StageSpec(
-        "train-inverse", "inverse", INVERSE_VERSION, params, {"dataset": dataset}, dataset.domain
-    )
+    return _training_spec("train-inverse", "inverse", INVERSE_VERSION, dataset, None, config, seed, window)
 
 
 def classifier_spec(
@@ -133,16 +134,15 @@ def classifier_spec(
     seed: int,
     window: Window | None = None,
 ) -> StageSpec:
-    params = _training_params(config, seed, window)
-    inputs = _with_cvae(dataset, cvae)
-    return StageSpec("train-classifier", "classifier", CLASSIFIER_VERSION, params, inputs, dataset.domain)
+    return _training_spec(
+        "train-classifier", "classifier", CLASSIFIER_VERSION, dataset, cvae, config, seed, window
+    )
 
 
 def video_spec(
     dataset: ArtifactInfo, config: VideoConfig, seed: int, window: Window | None = None
 ) -> StageSpec:
-    params = _training_params(config, seed, window)
-    return StageSpec("train-video", "video", VIDEO_VERSION, params, {"dataset": dataset}, dataset.domain)
+    return _training_spec("train-video", "video", VIDEO_VERSION, dataset, None, config, seed, window)
 
 
 def tasks_spec(
