@@ -122,12 +122,19 @@ def train_cpc_command(
 
 
 @with_options(
-    STAGE, (*config_options(InverseConfig, epochs=1, batches_per_epoch=1, max_k=1), *MEMORY_OPTIONS)
+    STAGE,
+    (
+        *config_options(InverseConfig, epochs=1, batches_per_epoch=1, max_k=1, image_size=8, action_bins=0),
+        *MEMORY_OPTIONS,
+    ),
 )
 def train_inverse_command(dataset: DatasetRef = None, *, overrides: Overrides, common: Common) -> None:
     """Train the inverse model a = pi(o, o_target, c) on real frames. Reads a `dataset`; writes an
     `inverse` artifact."""
+    if overrides.get("action_bins") == 1:
+        raise HtmError("--action-bins must be 0 (regress the action) or at least 2")
     session, data, config = training_inputs(common, dataset, InverseConfig, overrides)
+    check_image_size(config.image_size, config.channels)
     from stages.train_inverse import train_inverse
 
     memory = memory_config(common, overrides)

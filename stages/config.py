@@ -119,6 +119,10 @@ class InverseConfig:
     """Adam learning rate (a faster rate leaves the network stuck at predicting no motion)."""
     max_k: int = 8
     """Targets lie 1..max_k steps ahead; the label is the summed displacement, clipped to the action range."""
+    action_bins: int = 0
+    """0: regress the action (squared error). n > 1: classify each action component into n evenly spaced
+    values (cross-entropy) and act on the most likely, which picks one way where two are equally good, such
+    as a half turn either way."""
     precision: str = "auto"
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""
@@ -346,14 +350,16 @@ def _domain_preset_values(cls: type, preset: str, domain: str) -> dict[str, Any]
 
 
 def as_params(config: Any) -> dict[str, Any]:
-    """A config as cache-key parameters. A `precision` of fp32 and a CVAE `decoder` of `paint` are left
-    out: they are what the stages did before these were settings, so their keys (and a store made then)
-    stay valid."""
+    """A config as cache-key parameters. A `precision` of fp32, a CVAE `decoder` of `paint` and an inverse
+    model's `action_bins` of 0 are left out: they are what the stages did before these were settings, so
+    their keys (and a store made then) stay valid."""
     params = {name: list(v) if isinstance(v, tuple) else v for name, v in dataclasses.asdict(config).items()}
     if params.get("precision") == "fp32":
         del params["precision"]
     if params.get("decoder") == "paint":
         del params["decoder"]
+    if params.get("action_bins") == 0:
+        del params["action_bins"]
     return params
 
 

@@ -199,10 +199,14 @@ class Connectivity(nn.Module):
 
 
 class InverseModel(nn.Module):
-    """a = pi(o, o_target, c), bounded to the domain's action range."""
+    """a = pi(o, o_target, c), bounded to the domain's action range.
+
+    With ``bins`` the head scores that many evenly spaced values of each action dimension and the model
+    acts on the most likely one; without, it outputs the action itself.
+    """
 
     def __init__(
-        self, image_size: int, channels: tuple[int, ...], action_dim: int, action_bound: float
+        self, image_size: int, channels: tuple[int, ...], action_dim: int, action_bound: float, bins: int = 0
     ) -> None:
         super().__init__()
         self.hparams: dict[str, Any] = {
@@ -210,18 +214,35 @@ class InverseModel(nn.Module):
             "channels": list(channels),
             "action_dim": action_dim,
             "action_bound": action_bound,
+            **({"bins": bins} if bins else {}),
         }
         self.trunk = conv_trunk(9, channels)
         self.head = nn.Sequential(
             nn.Linear(trunk_features(image_size, channels), 256),
             nn.LeakyReLU(0.2),
-            nn.Linear(256, action_dim),
+            nn.Linear(256, action_dim * max(bins, 1)),
         )
-        self.action_bound = action_bound
+        self.action_bound, self.action_dim, self.bins = action_bound, action_dim, bins
+        self.values: torch.Tensor
+        self.register_buffer(
+            "values", torch.linspace(-action_bound, action_bound, max(bins, 1)), persistent=False
+        )
+
+    def logits(self, obs: torch.Tensor, target: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """(n, action_dim, bins) scores of the binned head."""
+        x = self.trunk(torch.cat([obs, target, context], dim=1))
+        return self.head(x).float().view(len(obs), self.action_dim, -1)
 
     def forward(self, obs: torch.Tensor, target: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
-        x = self.trunk(torch.cat([obs, target, context], dim=1))
-        return self.action_bound * torch.tanh(self.head(x))
+        out = self.logits(obs, target, context)
+        if self.bins:
+            return self.values[out.argmax(-1)]
+        return self.action_bound * torch.tanh(out[..., 0])
+
+    def bin_of(self, actions: torch.Tensor) -> torch.Tensor:
+        """Index of the value nearest to each action component."""
+        step = 2 * self.action_bound / (self.bins - 1)
+        return ((actions + self.action_bound) / step).round().long().clamp(0, self.bins - 1)
 
 
 DECODERS = ("paint", "object")
@@ -247,7 +268,13 @@ def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
     if kind in ("connectivity", "classifier"):
         return Connectivity(hparams["image_size"], hparams["z_dim"], channels)
     if kind == "inverse":
-        return InverseModel(hparams["image_size"], channels, hparams["action_dim"], hparams["action_bound"])
+        return InverseModel(
+            hparams["image_size"],
+            channels,
+            hparams["action_dim"],
+            hparams["action_bound"],
+            hparams.get("bins", 0),
+        )
     if kind == "video":
         from stages.video_net import VideoPredictor
 

@@ -24,6 +24,7 @@ from stages.config import (
     VideoConfig,
     as_params,
 )
+from stages.domains import domain_spec
 from stages.runner import StageSpec
 from stages.window import Window
 
@@ -82,6 +83,9 @@ class PlanningSettings:
 
 def collect_spec(domain: str, config: CollectConfig, seed: int) -> StageSpec:
     params = {"domain": domain, "seed": seed, **as_params(config)}
+    revision = domain_spec(domain).data_revision
+    if revision:
+        params["data_revision"] = revision
     return StageSpec("collect", "dataset", COLLECT_VERSION, params, domain=domain)
 
 

@@ -6,6 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 import torch
+from torch import nn
 
 from artifacts.store import ArtifactInfo, Store
 from stages.config import NO_BUDGET, InverseConfig, MemoryConfig
@@ -46,6 +47,9 @@ def inverse_step(
 
     def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         obs, target, context, label = inverse_batch(frames, config, rng, config.batch_size, bound, device)
+        if model.bins:
+            logits = model.logits(obs, target, context)
+            return nn.functional.cross_entropy(logits.flatten(0, 1), model.bin_of(label).flatten())
         return ((model(obs, target, context).float() - label) ** 2).mean() / bound**2
 
     return step
@@ -77,7 +81,9 @@ def train_inverse(
         frames = load_frames(dataset, config.image_size, window)
         meta = frames.metadata
         torch.manual_seed(seed)
-        model = InverseModel(config.image_size, config.channels, meta["action_dim"], meta["action_bound"])
+        model = InverseModel(
+            config.image_size, config.channels, meta["action_dim"], meta["action_bound"], config.action_bins
+        )
         prepare(model.to(device), config.precision)
         step = inverse_step(model, frames, config, device)
         result = train_stage(model, step, config, seed, work, "train-inverse", frames.at_update)

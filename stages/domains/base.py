@@ -57,6 +57,9 @@ class DomainSpec:
     nodes_from_frames: bool = False
     """The domain has one environment: planning graphs are built from dataset frames, and no CVAE is
     trained (`htm run` skips it)."""
+    data_revision: int = 0
+    """Revision of how the domain collects its data; above 0 it enters the dataset's cache key, so that a
+    dataset collected before a change of exploration is never taken for one collected after it."""
     presets: Mapping[str, Mapping[type, Mapping[str, Any]]] = field(default_factory=dict)
     """Per preset and config class, the values that replace the shared preset values for this domain."""
 

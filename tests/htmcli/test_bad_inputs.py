@@ -71,6 +71,14 @@ CASES: dict[str, tuple[object, str]] = {
         lambda i: ["train-cvae", "--preset", "tiny", "--decoder", "warp"],
         "unknown --decoder 'warp'; choose one of paint, object",
     ),
+    "one action bin": (
+        lambda i: ["train-inverse", "--preset", "tiny", "--action-bins", "1"],
+        "--action-bins must be 0 (regress the action) or at least 2",
+    ),
+    "inverse image size not halving": (
+        lambda i: ["train-inverse", "--preset", "tiny", "--image-size", "12"],
+        "--image-size must be a multiple of 8",
+    ),
     "zero max k": (lambda i: ["train-cpc", "--max-k", "0"], "--max-k must be at least 1"),
     "min k above max k": (
         lambda i: ["train-cpc", "--min-k", "3", "--max-k", "2"],

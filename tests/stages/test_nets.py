@@ -1,6 +1,6 @@
 import torch
 
-from stages.nets import CVAE
+from stages.nets import CVAE, InverseModel, build
 from stages.precision import autocast, prepare
 
 
@@ -27,3 +27,28 @@ def test_a_shared_context_in_bfloat16_stays_close_to_one_context_per_sample() ->
         per_sample = decode(cvae, z, context, False).float()
     assert shared.shape == per_sample.shape == (12, 3, 32, 32)
     assert (shared - per_sample).abs().max() < 0.02
+
+
+def test_a_binned_inverse_model_acts_on_its_most_likely_value_of_each_component() -> None:
+    torch.manual_seed(0)
+    model = InverseModel(8, (4,), 2, 0.05, bins=5).eval()
+    images = torch.rand(3, 3, 8, 8)
+    with torch.no_grad():
+        logits = model.logits(images, images, images)
+        actions = model(images, images, images)
+    assert logits.shape == (3, 2, 5)
+    assert torch.equal(actions, torch.linspace(-0.05, 0.05, 5)[logits.argmax(-1)])
+    labels = torch.tensor([[-0.05, -0.031], [0.0, 0.02], [0.05, 0.07]])
+    assert model.bin_of(labels).tolist() == [[0, 1], [2, 3], [4, 4]]
+
+
+def test_a_binned_inverse_model_is_rebuilt_from_its_hyperparameters_and_an_unbinned_one_as_before() -> None:
+    binned = build("inverse", InverseModel(8, (4,), 4, 0.05, bins=7).hparams)
+    assert isinstance(binned, InverseModel) and binned.bins == 7
+    plain = InverseModel(8, (4,), 4, 0.05)
+    assert "bins" not in plain.hparams and "values" not in plain.state_dict()
+    rebuilt = build("inverse", plain.hparams)
+    rebuilt.load_state_dict(plain.state_dict())
+    images = torch.rand(2, 3, 8, 8)
+    with torch.no_grad():
+        assert torch.equal(rebuilt(images, images, images), plain(images, images, images))

@@ -31,10 +31,16 @@ SUBSTEPS = 40
 GRASP_RADIUS = 0.04
 """The gripper grasps the block as soon as the hand's centre comes within this horizontal distance of the
 block's centre (checked after every physics step); the block is then welded to the hand and never let go."""
-HELD_FRACTION = 0.9
-"""Share of random-interaction starts with the block already held (the paper's 45,000 of 50,000 frames)."""
+HELD_FRACTION = 0.5
+"""Share of random-interaction starts with the block already held. The others start with it free near the
+hand, which first reaches for it (`PULL_NOISE`), so that nine frames in ten hold it (the paper's 45,000 of
+50,000) and half the trajectories show a grasp."""
+PULL_NOISE = 0.5
+"""Uniform noise per axis on the reaching actions of a free-block start (each of unit length towards the
+block before the noise), so that the hand meets the block from many directions and at many speeds."""
 REACH = 0.25
-"""Free-block starts put the hand within this distance of the block, so that random walks reach it."""
+"""Free-block starts put the hand within this distance of the block, so that random walks reach it; the
+free-block starts of test tasks too, with a straight way to the block clear of the wall."""
 RESET_SUBSTEPS = 250
 """Physics steps for each of the three moves of a reset: home, above the target, down to the table."""
 MAX_TRIES = 10_000
@@ -84,8 +90,23 @@ class ArmDomain:
         return np.concatenate([self._hand_near(block, rng), block]).astype(np.float32)
 
     def sample_actions(self, rng: np.random.Generator, length: int) -> np.ndarray:
+        """Uniform random actions; from a free-block start, the first ones reach for the block."""
         bound = SPEC.action_bound
-        return rng.uniform(-bound, bound, size=(length, SPEC.action_dim)).astype(np.float32)
+        actions = rng.uniform(-bound, bound, size=(length, SPEC.action_dim))
+        if not self.held:
+            reach = self._reaching_actions(rng)[:length]
+            actions[: len(reach)] = reach
+        return actions.astype(np.float32)
+
+    def _reaching_actions(self, rng: np.random.Generator) -> np.ndarray:
+        """Noisy steps from the hand towards the free block, enough of them to cover the distance."""
+        state = self.state().astype(np.float64)
+        gap = state[2:4] - state[0:2]
+        distance = float(np.hypot(*gap))
+        steps = int(np.ceil(distance / STEP)) + 1
+        direction = gap / max(distance, 1e-9)
+        noise = rng.uniform(-PULL_NOISE, PULL_NOISE, size=(steps, SPEC.action_dim))
+        return np.clip(direction + noise, -SPEC.action_bound, SPEC.action_bound)
 
     def sample_test_task(
         self, rng: np.random.Generator, index: int
@@ -97,7 +118,8 @@ class ArmDomain:
         self, rng: np.random.Generator, free_start: bool
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Start and goal blocks on opposite sides of the wall with the straight line through it; the start
-        has the block free or held, the goal has it held."""
+        has the block free (the hand within reach of it, on a straight way clear of the wall) or held, the
+        goal has it held."""
         held = not free_start
         for _ in range(MAX_TRIES):
             start_block, goal_block = self._free_block(rng), self._free_block(rng)
@@ -106,7 +128,7 @@ class ArmDomain:
             if held:
                 start = self._held(start_block)
             else:
-                start = np.concatenate([self._free_hand(rng, away_from=start_block), start_block])
+                start = np.concatenate([self._hand_in_reach(start_block, rng), start_block])
             return np.zeros(0, np.float32), start.astype(np.float32), self._held(goal_block)
         raise RuntimeError(f"no task found in {MAX_TRIES} tries")
 
@@ -128,6 +150,16 @@ class ArmDomain:
             if not geometry.hand_blocked(block):
                 return block
         raise RuntimeError("no free block position found")
+
+    def _hand_in_reach(self, block: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """A hand near the block (as in the data's free-block starts) with a straight way to it clear of the
+        wall. A plan over dataset frames can show the block lying only where some frame shows it, so a
+        hand that had to go around the wall to reach the block would leave no feasible plan to find."""
+        for _ in range(MAX_TRIES):
+            hand = self._hand_near(block, rng)
+            if not segment_hits_box(hand, block, geometry.WALL_CENTRE, geometry.HAND_KEEP_OUT_HALF):
+                return hand
+        raise RuntimeError("no hand position within reach of the block found")
 
     def _hand_near(self, block: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         for _ in range(MAX_TRIES):

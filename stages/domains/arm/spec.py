@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from stages.config import CollectConfig, CpcConfig, EvaluateConfig, GraphConfig
+from stages.config import CollectConfig, CpcConfig, EvaluateConfig, GraphConfig, InverseConfig
 from stages.domains.base import DomainSpec
 
 _REAL_FRAMES_ONLY: dict[str, Any] = {
@@ -14,6 +14,11 @@ _REAL_FRAMES_ONLY: dict[str, Any] = {
     "init_from_cvae": False,
 }
 """There is no CVAE: the energy model learns from real frames alone and has no plausibility head."""
+
+_QUICK_CPC: dict[str, Any] = {**_REAL_FRAMES_ONLY, "max_k": 10, "epochs": 30}
+"""Positives up to 10 steps ahead (30 cm of hand travel) and five times the shared preset's updates: with
+positives of 1-2 steps every step across the wall is longer than any positive, so the wall never enters the
+loss, and a briefly trained model scores steps by how far the hand moves whatever lies between."""
 
 SPEC = DomainSpec(
     name="arm",
@@ -26,6 +31,7 @@ SPEC = DomainSpec(
     max_steps=300,
     replan_every=100,
     nodes_from_frames=True,
+    data_revision=1,
     presets={
         "tiny": {
             CollectConfig: {"n_contexts": 1, "n_trajectories": 12, "trajectory_length": 10},
@@ -34,7 +40,8 @@ SPEC = DomainSpec(
         },
         "quick": {
             CollectConfig: {"n_contexts": 1, "n_trajectories": 200, "trajectory_length": 50},
-            CpcConfig: _REAL_FRAMES_ONLY,
+            CpcConfig: _QUICK_CPC,
+            InverseConfig: {"epochs": 20},
             GraphConfig: {"reject_implausible": False},
             EvaluateConfig: {"n_tasks": 14},
         },

@@ -153,7 +153,9 @@ class InsertionDomain:
         as it stands is pushed towards the far side (random strength, weaker turns), others get uniform
         random actions (see `exploration`)."""
         policy = self.exploration
-        actions = exploration.actions(length, SPEC.action_bound, SPEC.action_dim, policy.hold_mean, rng)
+        actions = exploration.actions(
+            length, SPEC.action_bound, SPEC.action_dim, policy.hold_mean, rng, policy.turn_hold_mean
+        )
         if policy.aligned_push and exploration.fits_opening(self.cells, self._state):
             actions = exploration.towards_far_side(actions, float(self._state[0]), SPEC.action_bound, rng)
         return actions

@@ -31,6 +31,9 @@ MAX_TRIES = 10_000
 class Exploration:
     hold_mean: float = 1.0
     """Mean number of steps an action is kept (geometric); 1 draws a new action every step."""
+    turn_hold_mean: float = 1.0
+    """Mean number of steps the two torques are kept (geometric), apart from the force: torques drawn anew
+    every step mostly cancel, so the shape hardly turns and the inverse model never learns to turn it."""
     aligned_starts: float = 0.5
     """Share of trajectories that start lined up in front of the opening."""
     aligned_yaw_noise: float = 0.05
@@ -42,7 +45,7 @@ class Exploration:
 
 
 UNIFORM = Exploration(aligned_starts=0.0)
-DEFAULT = Exploration()
+DEFAULT = Exploration(turn_hold_mean=4.0)
 
 
 def passing_yaw(cells: np.ndarray) -> float:
@@ -69,8 +72,24 @@ def aligned_start(
     return None
 
 
-def actions(n: int, bound: float, dim: int, hold_mean: float, rng: np.random.Generator) -> np.ndarray:
-    """`n` uniform random actions, each kept for a geometric number of steps of mean `hold_mean`."""
+def actions(
+    n: int,
+    bound: float,
+    dim: int,
+    hold_mean: float,
+    rng: np.random.Generator,
+    turn_hold_mean: float | None = None,
+) -> np.ndarray:
+    """`n` uniform random actions, each kept for a geometric number of steps of mean `hold_mean`; with a
+    `turn_hold_mean` of its own, the torques (the components after the first two) are kept apart from the
+    force for steps of that mean."""
+    if turn_hold_mean is not None and turn_hold_mean != hold_mean:
+        force = held_uniform(n, bound, 2, hold_mean, rng)
+        return np.concatenate([force, held_uniform(n, bound, dim - 2, turn_hold_mean, rng)], axis=1)
+    return held_uniform(n, bound, dim, hold_mean, rng)
+
+
+def held_uniform(n: int, bound: float, dim: int, hold_mean: float, rng: np.random.Generator) -> np.ndarray:
     out = np.empty((n, dim), np.float32)
     current = rng.uniform(-bound, bound, size=dim)
     for t in range(n):

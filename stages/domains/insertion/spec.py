@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from stages.config import CollectConfig, CvaeConfig
+from stages.config import CollectConfig, CvaeConfig, InverseConfig
 from stages.domains.base import DomainSpec
 from stages.domains.insertion.shapes import MAX_CELLS
 
@@ -12,6 +12,10 @@ CONTEXT_DIM = 1 + 2 * MAX_CELLS
 _OBJECT_DECODER = {"decoder": "object"}
 """The table and the wall are the same in every context and only the agent's shape changes: the CVAE
 moves and turns the context's own agent instead of painting one."""
+
+_TURNING_INVERSE = {"max_k": 24, "epochs": 40}
+"""A step turns the shape by at most 0.08 rad, which the networks' 32 pixels hardly show: the inverse model
+learns to turn from targets up to 24 steps ahead, and needs ten times the shared preset's updates to."""
 
 SPEC = DomainSpec(
     name="insertion",
@@ -23,11 +27,13 @@ SPEC = DomainSpec(
     success_threshold=0.1,
     max_steps=400,
     replan_every=80,
+    data_revision=1,
     presets={
         "tiny": {CvaeConfig: _OBJECT_DECODER},
         "quick": {
             CollectConfig: {"n_contexts": 100, "n_trajectories": 20, "trajectory_length": 25},
             CvaeConfig: _OBJECT_DECODER,
+            InverseConfig: _TURNING_INVERSE,
         },
         "paper": {
             CollectConfig: {"n_contexts": 360, "n_trajectories": 20, "trajectory_length": 50},

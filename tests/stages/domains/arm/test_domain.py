@@ -9,10 +9,12 @@ import numpy as np
 import pytest
 
 from stages.domains import domain_names, domain_spec, make_domain
-from stages.domains.arm.domain import GRASP_RADIUS, STEP, ArmDomain, is_held
+from stages.domains.arm import geometry
+from stages.domains.arm.domain import GRASP_RADIUS, REACH, STEP, ArmDomain, is_held
 from stages.domains.arm.geometry import WALL_CENTRE, WALL_HALF, in_workspace, through_wall, wall_side
 from stages.domains.arm.scene import GRIPPER_BODIES
 from stages.domains.base import PlanScores
+from stages.domains.boxes import segment_hits_box
 
 NO_CONTEXT = np.zeros(0, np.float32)
 WALL_END_X = WALL_CENTRE[0] + WALL_HALF[0]
@@ -144,12 +146,28 @@ def test_reset_puts_hand_and_block_where_asked(arm: ArmDomain) -> None:
         assert arm.held == is_held(target)
 
 
-def test_random_starts_are_mostly_held(arm: ArmDomain) -> None:
+def test_half_the_random_starts_hold_the_block(arm: ArmDomain) -> None:
     rng = np.random.default_rng(4)
     starts = [arm.sample_state(NO_CONTEXT, rng) for _ in range(400)]
     held = np.mean([is_held(s) for s in starts])
-    assert 0.85 < held < 0.95
+    assert 0.43 < held < 0.57
     assert all(arm.validate_state(NO_CONTEXT, s) is None for s in starts)
+
+
+def test_free_starts_reach_for_the_block_so_nine_frames_in_ten_hold_it(arm: ArmDomain) -> None:
+    rng = np.random.default_rng(8)
+    held_frames, free_starts, grasps = [], 0, 0
+    for _ in range(40):
+        arm.reset(NO_CONTEXT, arm.sample_state(NO_CONTEXT, rng))
+        states = [arm.state()]
+        states += [arm.step(action) for action in arm.sample_actions(rng, 50)]
+        held = [is_held(state) for state in states]
+        held_frames += held
+        if not held[0]:
+            free_starts += 1
+            grasps += any(held[:12])
+    assert free_starts >= 10 and grasps >= 0.8 * free_starts
+    assert 0.85 < np.mean(held_frames) < 0.95
 
 
 def test_tasks_put_the_goal_block_across_the_wall(arm: ArmDomain) -> None:
@@ -161,6 +179,10 @@ def test_tasks_put_the_goal_block_across_the_wall(arm: ArmDomain) -> None:
         assert is_held(start) == (index % 2 == 1) and is_held(goal)
         assert arm.validate_state(NO_CONTEXT, start) is None
         assert arm.validate_state(NO_CONTEXT, goal) is None
+        if index % 2 == 0:
+            hand, block = start[:2], start[2:]
+            assert 1.5 * GRASP_RADIUS < np.hypot(*(hand - block)) < REACH
+            assert not segment_hits_box(hand, block, geometry.WALL_CENTRE, geometry.HAND_KEEP_OUT_HALF)
 
 
 def test_invalid_states_and_task_json_are_explained(arm: ArmDomain) -> None:
