@@ -244,6 +244,13 @@ class Store:
             raise HtmError(f"no artifact with id {ref!r} in {self.root}; run `htm ls` to see what is there")
         return read_info(candidate)
 
+    def input_of(self, info: ArtifactInfo, role: str) -> ArtifactInfo | None:
+        """The artifact `info` records as its input `role`, or None when it has none or it is gone."""
+        ref = info.inputs.get(role, {})
+        if "key" not in ref or "kind" not in ref:
+            return None
+        return self.find(ref["kind"], ref["key"])
+
     def lineage(self, info: ArtifactInfo) -> list[tuple[int, str, ArtifactInfo | None]]:
         """Depth-first chain of inputs: (depth, role, info or None when the input is gone)."""
         chain: list[tuple[int, str, ArtifactInfo | None]] = []
@@ -252,7 +259,7 @@ class Store:
             for role, ref in sorted(node.inputs.items()):
                 if "key" not in ref or "kind" not in ref:
                     continue
-                parent = self.find(ref["kind"], ref["key"])
+                parent = self.input_of(node, role)
                 chain.append((depth, role, parent))
                 if parent is not None:
                     visit(parent, depth + 1)

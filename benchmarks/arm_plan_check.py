@@ -70,7 +70,7 @@ def main() -> None:
     info = store.resolve(args.connectivity, "connectivity", "arm")
     size = int(info.params["image_size"])
     model = load_connectivity(info, CPU)
-    dataset = store.find("dataset", info.inputs["dataset"]["key"])
+    dataset = store.input_of(info, "dataset")
     if dataset is None:
         raise SystemExit(f"the dataset that {info.id} was trained on is not in {args.store}")
     images, flat, context = draw_frames(dataset, args.count, 0)

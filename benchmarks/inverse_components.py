@@ -42,7 +42,7 @@ def main() -> None:
     store = Store(args.store)
     info = store.resolve(args.inverse, "inverse", None)
     model = load_inverse(info, CPU).float().eval()
-    dataset = store.find("dataset", info.inputs["dataset"]["key"])
+    dataset = store.input_of(info, "dataset")
     if dataset is None:
         raise SystemExit(f"the dataset that {info.id} was trained on is not in {args.store}")
     frames = load_frames(dataset, int(model.hparams["image_size"]), None)

@@ -349,18 +349,16 @@ def _domain_preset_values(cls: type, preset: str, domain: str) -> dict[str, Any]
     return dict(spec.presets.get(preset, {}).get(cls, {}))
 
 
+KEYLESS: dict[str, Any] = {"precision": "fp32", "decoder": "paint", "action_bins": 0}
+"""Settings left out of cache keys at these values (see `as_params`)."""
+
+
 def as_params(config: Any) -> dict[str, Any]:
-    """A config as cache-key parameters. A `precision` of fp32, a CVAE `decoder` of `paint` and an inverse
-    model's `action_bins` of 0 are left out: they are what the stages did before these were settings, so
-    their keys (and a store made then) stay valid."""
+    """A config as cache-key parameters, without the settings at their `KEYLESS` values (a `precision` of
+    fp32, a CVAE `decoder` of `paint`, an inverse model's `action_bins` of 0): those are what the stages did
+    before they were settings, so their keys (and a store made then) stay valid."""
     params = {name: list(v) if isinstance(v, tuple) else v for name, v in dataclasses.asdict(config).items()}
-    if params.get("precision") == "fp32":
-        del params["precision"]
-    if params.get("decoder") == "paint":
-        del params["decoder"]
-    if params.get("action_bins") == 0:
-        del params["action_bins"]
-    return params
+    return {name: v for name, v in params.items() if name not in KEYLESS or KEYLESS[name] != v}
 
 
 def from_params(cls: type[C], params: dict[str, Any]) -> C:

@@ -72,8 +72,7 @@ def score_context(cvae: CVAE, context: np.ndarray, training: np.ndarray, device:
 
 def training_contexts(store: Store, cvae_info: ArtifactInfo) -> np.ndarray | None:
     """The context images of the dataset the CVAE was trained on, or None when it is not in the store."""
-    ref = cvae_info.inputs.get("dataset", {})
-    dataset = store.find("dataset", ref["key"]) if "key" in ref else None
+    dataset = store.input_of(cvae_info, "dataset")
     if dataset is None:
         return None
     with h5py.File(dataset.path, "r") as f:

@@ -229,7 +229,7 @@ class InverseModel(nn.Module):
         )
 
     def logits(self, obs: torch.Tensor, target: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
-        """(n, action_dim, bins) scores of the binned head."""
+        """(n, action_dim, max(bins, 1)): the binned head's scores, or the unbounded action if not binned."""
         x = self.trunk(torch.cat([obs, target, context], dim=1))
         return self.head(x).float().view(len(obs), self.action_dim, -1)
 
