@@ -80,6 +80,10 @@ CASES: dict[str, tuple[object, str]] = {
         "--image-size must be a multiple of 8",
     ),
     "zero max k": (lambda i: ["train-cpc", "--max-k", "0"], "--max-k must be at least 1"),
+    "one anchor": (
+        lambda i: ["train-cpc", "--anchors-per-context", "1"],
+        "--anchors-per-context must be at least 2",
+    ),
     "min k above max k": (
         lambda i: ["train-cpc", "--min-k", "3", "--max-k", "2"],
         "--min-k (3) must not exceed --max-k (2)",
