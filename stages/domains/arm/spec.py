@@ -15,10 +15,19 @@ _REAL_FRAMES_ONLY: dict[str, Any] = {
 }
 """There is no CVAE: the energy model learns from real frames alone and has no plausibility head."""
 
-_QUICK_CPC: dict[str, Any] = {**_REAL_FRAMES_ONLY, "max_k": 10, "epochs": 30}
+_QUICK_CPC: dict[str, Any] = {
+    **_REAL_FRAMES_ONLY,
+    "max_k": 10,
+    "epochs": 30,
+    "contexts_per_batch": 1,
+    "anchors_per_context": 128,
+    "negatives": 256,
+}
 """Positives up to 10 steps ahead (30 cm of hand travel) and five times the shared preset's updates: with
 positives of 1-2 steps every step across the wall is longer than any positive, so the wall never enters the
-loss, and a briefly trained model scores steps by how far the hand moves whatever lies between."""
+loss, and a briefly trained model scores steps by how far the hand moves whatever lies between. One batch
+of 128 anchors and 256 other frames, since there is one environment to draw them from: each anchor meets
+384 candidates instead of 32, among them frames with the hand near its own and the block elsewhere."""
 
 SPEC = DomainSpec(
     name="arm",
