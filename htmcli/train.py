@@ -88,6 +88,7 @@ CPC_OPTIONS = config_options(
     min_k=0,
     max_k=1,
     negatives=0,
+    altered_negatives=0,
     hallucinated_negatives=0,
     init_from_cvae=None,
     plausibility_weight=None,

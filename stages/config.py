@@ -85,6 +85,9 @@ class CpcConfig:
     """Positives are the frame k steps ahead in the same trajectory, k drawn from min_k..max_k."""
     negatives: int = 16
     """Extra negatives per context drawn from other frames of that context."""
+    altered_negatives: int = 0
+    """Extra negatives per anchor: its positive as the domain alters it (insertion: the shape turned in
+    place by a quarter or half turn), which only a model that sees the alteration tells apart (0: none)."""
     hallucinated_negatives: int = 16
     """Extra negatives per context drawn from CVAE samples for that context (0 turns them off)."""
     samples_per_context: int = 64
@@ -349,7 +352,7 @@ def _domain_preset_values(cls: type, preset: str, domain: str) -> dict[str, Any]
     return dict(spec.presets.get(preset, {}).get(cls, {}))
 
 
-KEYLESS: dict[str, Any] = {"precision": "fp32", "decoder": "paint", "action_bins": 0}
+KEYLESS: dict[str, Any] = {"precision": "fp32", "decoder": "paint", "action_bins": 0, "altered_negatives": 0}
 """Settings left out of cache keys at these values (see `as_params`)."""
 
 

@@ -14,6 +14,7 @@ from artifacts.store import ArtifactInfo, Store
 from stages import progress
 from stages.config import NO_BUDGET, CpcConfig, MemoryConfig
 from stages.data import Frames, float_images, load_frames
+from stages.domains import domain_spec
 from stages.models import load_cvae
 from stages.nets import CVAE, Connectivity
 from stages.precision import autocast, full_precision, prepare, resolved
@@ -23,6 +24,9 @@ from stages.training import model_writer, train_stage
 from stages.window import plan_window
 
 HELD_OUT_PER_CONTEXT = 16
+
+Alter = Callable[[np.ndarray, np.random.Generator], np.ndarray]
+"""A domain's alteration of uint8 (N, h, w, 3) frames (`DomainSpec.altered`)."""
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,12 @@ def make_banks(cvae: CVAE, frames: Frames, config: CpcConfig, seed: int, device:
     )
 
 
+def altered(alter: Alter, images: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
+    """uint8 (N, 3, h, w) frames as the domain alters them."""
+    changed = alter(np.ascontiguousarray(images.permute(0, 2, 3, 1).numpy()), rng)
+    return torch.from_numpy(np.ascontiguousarray(changed)).permute(0, 3, 1, 2)
+
+
 def contrastive_logits(
     model: Connectivity,
     frames: Frames,
@@ -87,24 +97,25 @@ def contrastive_logits(
     rng: np.random.Generator,
     device: torch.device,
     c: np.ndarray,
+    alter: Alter | None = None,
 ) -> torch.Tensor:
-    """(G, P, P + M + H) logits for the G contexts c: each anchor against its positive, the other anchors'
-    positives, extra frames of its context and hallucinations of its context. The positive of anchor p is
-    column p."""
+    """(G, P, P + M + A + H) logits for the G contexts c: each anchor against its positive, the other
+    anchors' positives, extra frames of its context, the positives as `alter` changes them and
+    hallucinations of its context. The positive of anchor p is column p."""
     G, P, M = len(c), config.anchors_per_context, config.negatives
+    A = P * config.altered_negatives if alter is not None else 0
     H = config.hallucinated_negatives if bank is not None else 0
     cc = np.repeat(c, P)
     _, j, t, k = frames.sample_index(rng, G * P, config.max_k, config.min_k)
     _, jn, tn, _ = frames.sample_index(rng, G * M, 1)
-    parts = [
-        frames.observations[cc, j, t],
-        frames.observations[cc, j, t + k],
-        frames.observations[np.repeat(c, M), jn, tn],
-    ]
+    positives = frames.observations[cc, j, t + k]
+    parts = [frames.observations[cc, j, t], positives, frames.observations[np.repeat(c, M), jn, tn]]
+    if alter is not None and A:
+        parts.append(altered(alter, positives.repeat_interleave(config.altered_negatives, dim=0), rng))
     if bank is not None and H:
         parts.append(bank[np.repeat(c, H), rng.integers(bank.shape[1], size=G * H)])
     images = float_images(torch.cat(parts), device)
-    counts = [P, P, M] + ([H] if H else [])
+    counts = [P, P, M] + ([A] if A else []) + ([H] if H else [])
     contexts = float_images(torch.cat([frames.contexts[np.repeat(c, n)] for n in counts]), device)
     z = model.embed(images, contexts).float()
     chunks = torch.split(z, [G * n for n in counts])
@@ -136,12 +147,14 @@ def cpc_step(
     plausibility_banks: Banks | None,
     config: CpcConfig,
     device: torch.device,
+    alter: Alter | None = None,
 ) -> Callable[[np.random.Generator, float], torch.Tensor]:
-    """InfoNCE with `negatives` (CVAE samples, or None), plus the plausibility loss when banks are given."""
+    """InfoNCE with `negatives` (CVAE samples, or None) and frames as `alter` changes them, plus the
+    plausibility loss when banks are given."""
 
     def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         c = frames.choose_contexts(rng, config.contexts_per_batch)
-        logits = contrastive_logits(model, frames, negatives, config, rng, device, c)
+        logits = contrastive_logits(model, frames, negatives, config, rng, device, c, alter)
         G, P, _ = logits.shape
         labels = torch.arange(P, device=device).repeat(G)
         loss = F.cross_entropy(logits.reshape(G * P, -1), labels)
@@ -155,14 +168,19 @@ def cpc_step(
 
 @torch.no_grad()
 def held_out_accuracy(
-    model: Connectivity, frames: Frames, bank: torch.Tensor | None, config: CpcConfig, device: torch.device
+    model: Connectivity,
+    frames: Frames,
+    bank: torch.Tensor | None,
+    config: CpcConfig,
+    device: torch.device,
+    alter: Alter | None = None,
 ) -> float:
     """How often the positive outscores every negative, over a fixed set of batches."""
     rng = np.random.default_rng(54321)
     hits = total = 0
     for _ in range(8):
         c = frames.choose_contexts(rng, config.contexts_per_batch)
-        logits = contrastive_logits(model, frames, bank, config, rng, device, c)
+        logits = contrastive_logits(model, frames, bank, config, rng, device, c, alter)
         hits += int((logits.argmax(-1) == torch.arange(logits.shape[1], device=device)).sum())
         total += logits.shape[0] * logits.shape[1]
     return hits / total
@@ -199,6 +217,16 @@ def check_without_cvae(config: CpcConfig) -> None:
         )
 
 
+def domain_alteration(domain: str, config: CpcConfig) -> Alter | None:
+    """The domain's alteration when the config asks for altered negatives (None when it does not)."""
+    if not config.altered_negatives:
+        return None
+    alter = domain_spec(domain).altered
+    if alter is None:
+        raise HtmError(f"the {domain} domain has no altered frames; leave --altered-negatives at 0")
+    return alter
+
+
 def train_cpc(
     store: Store,
     dataset: ArtifactInfo,
@@ -210,6 +238,7 @@ def train_cpc(
     memory: MemoryConfig = NO_BUDGET,
 ) -> StageOutcome:
     config = resolved(config, device.type)
+    alter = domain_alteration(dataset.domain, config)
     window = plan_window(dataset, config.image_size, memory)
     spec = cpc_spec(dataset, cvae_info, config, seed, window)
 
@@ -234,12 +263,15 @@ def train_cpc(
                 banks = make_banks(cvae, frames, config, seed, device)
         negatives = banks.samples if banks is not None and config.hallucinated_negatives else None
         plausibility_banks = banks if config.plausibility_weight > 0 else None
-        step = cpc_step(model, frames, negatives, plausibility_banks, config, device)
+        step = cpc_step(model, frames, negatives, plausibility_banks, config, device, alter)
         result = train_stage(model, step, config, seed, work, "train-cpc", frames.at_update)
         work.summary = {
             "accuracy": round(held_out_accuracy(model, frames, negatives, config, device), 4),
             "resumed_from_epoch": result.resumed_from_epoch,
         }
+        if alter is not None:
+            with_altered = held_out_accuracy(model, frames, negatives, config, device, alter)
+            work.summary["accuracy_with_altered"] = round(with_altered, 4)
         if plausibility_banks is not None:
             work.summary |= set_plausibility_floor(
                 model, frames, plausibility_banks, config.plausibility_quantile

@@ -8,7 +8,7 @@ lists the packages; the stages only ever talk to these two.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any, Protocol
 
@@ -62,6 +62,9 @@ class DomainSpec:
     dataset collected before a change of exploration is never taken for one collected after it."""
     presets: Mapping[str, Mapping[type, Mapping[str, Any]]] = field(default_factory=dict)
     """Per preset and config class, the values that replace the shared preset values for this domain."""
+    altered: Callable[[np.ndarray, np.random.Generator], np.ndarray] | None = None
+    """Copies of uint8 (N, h, w, 3) frames changed in a way that a few steps cannot undo (insertion: the
+    shape turned in place), for the energy model's `altered_negatives`; None for a domain without them."""
 
 
 class Domain(Protocol):

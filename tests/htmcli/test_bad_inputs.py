@@ -80,6 +80,10 @@ CASES: dict[str, tuple[object, str]] = {
         "--image-size must be a multiple of 8",
     ),
     "zero max k": (lambda i: ["train-cpc", "--max-k", "0"], "--max-k must be at least 1"),
+    "altered negatives without altered frames": (
+        lambda i: ["train-cpc", "--altered-negatives", "1"],
+        "the wall domain has no altered frames; leave --altered-negatives at 0",
+    ),
     "one anchor": (
         lambda i: ["train-cpc", "--anchors-per-context", "1"],
         "--anchors-per-context must be at least 2",

@@ -1,10 +1,19 @@
 import numpy as np
+import pytest
 import torch
 
+from artifacts.errors import HtmError
 from stages.config import CpcConfig, preset_config
 from stages.data import Frames, load_frames
 from stages.nets import Connectivity
-from stages.train_cpc import Banks, bank_plausibility, plausibility_loss, set_plausibility_floor
+from stages.train_cpc import (
+    Banks,
+    bank_plausibility,
+    contrastive_logits,
+    domain_alteration,
+    plausibility_loss,
+    set_plausibility_floor,
+)
 
 
 def block_free_banks(frames: Frames) -> Banks:
@@ -53,3 +62,25 @@ def test_floor_is_the_quantile_of_held_out_reconstructions(tiny_pipeline) -> Non
     floor = float(torch.quantile(held_out, 0.25))
     assert np.isclose(float(model.plausibility_floor), floor, atol=1e-4)
     assert summary["plausible_samples"] == round(float((samples >= floor).double().mean()), 4)
+
+
+def test_altered_negatives_add_a_column_per_anchor(tiny_pipeline) -> None:
+    frames = load_frames(tiny_pipeline.dataset, 32)
+    plain = preset_config(CpcConfig, "tiny", hallucinated_negatives=0)
+    extra = preset_config(CpcConfig, "tiny", hallucinated_negatives=0, altered_negatives=2)
+    model = Connectivity(plain.image_size, plain.z_dim, plain.channels).eval()
+    flipped = lambda images, rng: images[:, ::-1]  # noqa: E731
+    c, cpu = np.arange(2), torch.device("cpu")
+    without = contrastive_logits(model, frames, None, plain, np.random.default_rng(0), cpu, c)
+    with_altered = contrastive_logits(model, frames, None, extra, np.random.default_rng(0), cpu, c, flipped)
+    P, M = plain.anchors_per_context, plain.negatives
+    assert without.shape == (2, P, P + M) and with_altered.shape == (2, P, P + M + 2 * P)
+    assert torch.allclose(without, with_altered[..., : P + M])
+
+
+def test_only_a_domain_with_altered_frames_takes_altered_negatives() -> None:
+    asked = preset_config(CpcConfig, "tiny", altered_negatives=1)
+    assert domain_alteration("insertion", asked) is not None
+    assert domain_alteration("wall", preset_config(CpcConfig, "tiny")) is None
+    with pytest.raises(HtmError, match="--altered-negatives"):
+        domain_alteration("wall", asked)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from stages.config import CollectConfig, CvaeConfig, InverseConfig
 from stages.domains.base import DomainSpec
 from stages.domains.insertion.shapes import MAX_CELLS
+from stages.domains.insertion.turned import turned_in_place
 
 CONTEXT_DIM = 1 + 2 * MAX_CELLS
 """A shape as a vector: its cell count, then the (x, y) of each cell, zero-padded."""
@@ -28,6 +29,7 @@ SPEC = DomainSpec(
     max_steps=400,
     replan_every=80,
     data_revision=1,
+    altered=turned_in_place,
     presets={
         "tiny": {CvaeConfig: _OBJECT_DECODER},
         "quick": {
