@@ -17,22 +17,22 @@ def turned_in_place(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     half turn, painted over the table's colour where it was; frames without a shape are returned as they
     are."""
     out = images.copy()
+    blue, red = blue_mask(images).astype(np.uint8), red_mask(images)
+    grow = np.ones((3, 3), np.uint8)
     for i, image in enumerate(images):
-        shape = cv2.dilate(blue_mask(image).astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
-        if not shape.any():
-            continue
-        out[i] = _turned(image, shape, float(rng.choice(TURNS)))
+        shape = cv2.dilate(blue[i], grow).astype(bool)
+        if shape.any():
+            out[i] = _turned(image, shape, red[i], float(rng.choice(TURNS)))
     return out
 
 
-def _turned(image: np.ndarray, shape: np.ndarray, degrees: float) -> np.ndarray:
+def _turned(image: np.ndarray, shape: np.ndarray, wall: np.ndarray, degrees: float) -> np.ndarray:
     rows, cols = np.nonzero(shape)
     matrix = cv2.getRotationMatrix2D((float(cols.mean()), float(rows.mean())), degrees, 1.0)
     height, width = shape.shape
     moved = cv2.warpAffine(image, matrix, (width, height), flags=cv2.INTER_NEAREST)
-    moved_shape = cv2.warpAffine(shape.astype(np.uint8), matrix, (width, height), flags=cv2.INTER_NEAREST)
-    table = np.median(image[~shape & ~red_mask(image)], axis=0).astype(np.uint8)
+    moved_shape = cv2.warpAffine(shape.astype(np.uint8), matrix, (width, height), flags=cv2.INTER_NEAREST) > 0
     canvas = image.copy()
-    canvas[shape] = table
-    canvas[moved_shape.astype(bool)] = moved[moved_shape.astype(bool)]
+    canvas[shape] = np.median(image[~shape & ~wall], axis=0).astype(np.uint8)
+    canvas[moved_shape] = moved[moved_shape]
     return canvas
