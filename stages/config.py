@@ -87,7 +87,8 @@ class CpcConfig:
     """Extra negatives per context drawn from other frames of that context."""
     altered_negatives: int = 0
     """Extra negatives per anchor: its positive as the domain alters it (insertion: the shape turned in
-    place by a quarter or half turn), which only a model that sees the alteration tells apart (0: none)."""
+    place by a quarter or half turn; arm: the block moved), which only a model that sees the alteration
+    tells apart (0: none)."""
     hallucinated_negatives: int = 16
     """Extra negatives per context drawn from CVAE samples for that context (0 turns them off)."""
     samples_per_context: int = 64

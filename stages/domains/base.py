@@ -64,7 +64,8 @@ class DomainSpec:
     """Per preset and config class, the values that replace the shared preset values for this domain."""
     altered: Callable[[np.ndarray, np.random.Generator], np.ndarray] | None = None
     """Copies of uint8 (N, h, w, 3) frames changed in a way that a few steps cannot undo (insertion: the
-    shape turned in place), for the energy model's `altered_negatives`; None for a domain without them."""
+    shape turned in place; arm: the block moved), for the energy model's `altered_negatives`; None for a
+    domain without them."""
 
 
 class Domain(Protocol):

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from stages.config import CollectConfig, CpcConfig, EvaluateConfig, GraphConfig, InverseConfig
 from stages.domains.base import DomainSpec
 
@@ -29,6 +31,15 @@ loss, and a briefly trained model scores steps by how far the hand moves whateve
 of 128 anchors and 256 other frames, since there is one environment to draw them from: each anchor meets
 384 candidates instead of 32, among them frames with the hand near its own and the block elsewhere."""
 
+
+def _block_moved(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """`moved.block_moved`, imported when first used: it locates the block through the camera, which
+    loads the simulator."""
+    from stages.domains.arm.moved import block_moved
+
+    return block_moved(images, rng)
+
+
 SPEC = DomainSpec(
     name="arm",
     action_dim=2,
@@ -40,6 +51,7 @@ SPEC = DomainSpec(
     max_steps=300,
     replan_every=100,
     nodes_from_frames=True,
+    altered=_block_moved,
     data_revision=1,
     presets={
         "tiny": {
