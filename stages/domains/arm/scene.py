@@ -6,6 +6,7 @@ package's `xyz_base` files; the table, the wall, the block, the camera, the weld
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import mujoco
@@ -51,13 +52,17 @@ _WALL_BITS = 'contype="3" conaffinity="3"'
 _BLOCK_BITS = 'contype="2" conaffinity="2"'
 
 
+@functools.cache
 def camera_axes() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Position and the right, up and backward axes of the camera, looking at the table centre."""
+    """Position and the right, up and backward axes of the camera, looking at the table centre (read-only
+    arrays, computed once)."""
     elevation = np.radians(CAMERA_ELEVATION_DEG)
     backward = np.array([0.0, np.cos(elevation), np.sin(elevation)])
     right = np.array([-1.0, 0.0, 0.0])
     up = np.cross(backward, right)
     position = np.array([TABLE_CENTRE[0], TABLE_CENTRE[1], 0.0]) + CAMERA_DISTANCE * backward
+    for axis in (position, right, up, backward):
+        axis.setflags(write=False)
     return position, right, up, backward
 
 
