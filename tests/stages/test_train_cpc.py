@@ -81,6 +81,7 @@ def test_altered_negatives_add_a_column_per_anchor(tiny_pipeline) -> None:
 def test_only_a_domain_with_altered_frames_takes_altered_negatives() -> None:
     asked = preset_config(CpcConfig, "tiny", altered_negatives=1)
     assert domain_alteration("insertion", asked) is not None
+    assert domain_alteration("arm", asked) is not None
     assert domain_alteration("wall", preset_config(CpcConfig, "tiny")) is None
     with pytest.raises(HtmError, match="--altered-negatives"):
         domain_alteration("wall", asked)
