@@ -113,8 +113,13 @@ def _centroid(mask: np.ndarray) -> np.ndarray | None:
 
 
 def locate(image: np.ndarray) -> Sighting:
-    size = image.shape[0]
-    block_px, hand_px = _centroid(green_mask(image)), _centroid(blue_mask(image))
+    return sighting(green_mask(image), blue_mask(image))
+
+
+def sighting(block_mask: np.ndarray, hand_mask: np.ndarray) -> Sighting:
+    """Where (size, size) masks of the block's green and the gripper's blue pixels put them on the table."""
+    size = block_mask.shape[0]
+    block_px, hand_px = _centroid(block_mask), _centroid(hand_mask)
     block = None if block_px is None else pixel_to_table(block_px, size, BLOCK_HALF)
     hand = None if hand_px is None else pixel_to_table(hand_px, size, HAND_MARK_Z)
     return Sighting(block, hand, size)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from stages.domains.arm.feasibility import blue_mask, green_mask, locate, table_to_pixel
+from stages.domains.arm.feasibility import Sighting, blue_mask, green_mask, sighting, table_to_pixel
 from stages.domains.arm.geometry import WORKSPACE_HIGH, WORKSPACE_LOW, block_blocked
 from stages.domains.arm.scene import BLOCK_HALF
 
@@ -21,19 +21,19 @@ def block_moved(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """uint8 (N, h, w, 3) frames with the green block moved (see the module); frames that do not show both
     the block and the gripper are returned as they are."""
     out = images.copy()
+    blocks, grippers = green_mask(images), blue_mask(images)
     for i, image in enumerate(images):
-        target = _new_block_pixel(image, rng)
+        target = _new_block_pixel(sighting(blocks[i], grippers[i]), rng)
         if target is not None:
-            out[i] = _moved(image, green_mask(image), blue_mask(image), target)
+            out[i] = _moved(image, blocks[i], grippers[i], target)
     return out
 
 
-def _new_block_pixel(image: np.ndarray, rng: np.random.Generator) -> np.ndarray | None:
+def _new_block_pixel(seen: Sighting, rng: np.random.Generator) -> np.ndarray | None:
     """Float (row, col) to move the block's centre to; None when the block or the hand is not seen."""
-    seen = locate(image)
     if seen.block is None or seen.hand is None:
         return None
-    size = image.shape[0]
+    size = seen.size
     if not seen.held and rng.random() < INTO_HAND:
         return table_to_pixel(seen.hand, size, BLOCK_HALF)
     while True:
@@ -48,7 +48,7 @@ def _moved(image: np.ndarray, block: np.ndarray, gripper: np.ndarray, target: np
     rows, cols = np.nonzero(block)
     shift = np.round(target - np.array([rows.mean(), cols.mean()])).astype(int)
     grown = cv2.dilate(block.astype(np.uint8), np.ones((3, 3), np.uint8)) & ~gripper
-    canvas = cv2.inpaint(image, grown.astype(np.uint8), 2, cv2.INPAINT_TELEA)
+    canvas = cv2.inpaint(image, grown, 2, cv2.INPAINT_TELEA)
     new_rows, new_cols = rows + shift[0], cols + shift[1]
     keep = (new_rows >= 0) & (new_rows < image.shape[0]) & (new_cols >= 0) & (new_cols < image.shape[1])
     keep[keep] = ~gripper[new_rows[keep], new_cols[keep]]
