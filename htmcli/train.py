@@ -83,6 +83,7 @@ CPC_OPTIONS = config_options(
     CpcConfig,
     epochs=1,
     batches_per_epoch=1,
+    image_size=8,
     contexts_per_batch=1,
     anchors_per_context=2,
     min_k=0,
@@ -117,6 +118,7 @@ def train_cpc_command(
     )
     if config.min_k > config.max_k:
         raise HtmError(f"--min-k ({config.min_k}) must not exceed --max-k ({config.max_k})")
+    check_image_size(config.image_size, config.channels)
     from stages.train_cpc import train_cpc
 
     memory = memory_config(common, overrides)

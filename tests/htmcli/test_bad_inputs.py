@@ -79,6 +79,10 @@ CASES: dict[str, tuple[object, str]] = {
         lambda i: ["train-inverse", "--preset", "tiny", "--image-size", "12"],
         "--image-size must be a multiple of 8",
     ),
+    "energy model image size not halving": (
+        lambda i: ["train-cpc", "--preset", "tiny", "--image-size", "12"],
+        "--image-size must be a multiple of 8",
+    ),
     "zero max k": (lambda i: ["train-cpc", "--max-k", "0"], "--max-k must be at least 1"),
     "altered negatives without altered frames": (
         lambda i: ["train-cpc", "--altered-negatives", "1"],
