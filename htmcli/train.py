@@ -90,6 +90,7 @@ CPC_OPTIONS = config_options(
     max_k=1,
     negatives=0,
     altered_negatives=0,
+    balanced_anchors=None,
     hallucinated_negatives=0,
     init_from_cvae=None,
     plausibility_weight=None,

@@ -89,6 +89,9 @@ class CpcConfig:
     """Extra negatives per anchor: its positive as the domain alters it (insertion: the shape turned in
     place by a quarter or half turn; arm: the block moved), which only a model that sees the alteration
     tells apart (0: none)."""
+    balanced_anchors: bool = False
+    """Draw anchors equally from each kind of frame the domain tells apart (arm: block held, block lying
+    free) instead of uniformly over frames, so that a rare kind is trained on as often as a common one."""
     hallucinated_negatives: int = 16
     """Extra negatives per context drawn from CVAE samples for that context (0 turns them off)."""
     samples_per_context: int = 64
@@ -353,7 +356,13 @@ def _domain_preset_values(cls: type, preset: str, domain: str) -> dict[str, Any]
     return dict(spec.presets.get(preset, {}).get(cls, {}))
 
 
-KEYLESS: dict[str, Any] = {"precision": "fp32", "decoder": "paint", "action_bins": 0, "altered_negatives": 0}
+KEYLESS: dict[str, Any] = {
+    "precision": "fp32",
+    "decoder": "paint",
+    "action_bins": 0,
+    "altered_negatives": 0,
+    "balanced_anchors": False,
+}
 """Settings left out of cache keys at these values (see `as_params`)."""
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import h5py
 import numpy as np
 import torch
 from torch.nn import functional as F
@@ -12,6 +13,7 @@ from torch.nn import functional as F
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages import progress
+from stages.anchors import BalancedAnchors, Strata, balanced_anchors
 from stages.config import NO_BUDGET, CpcConfig, MemoryConfig
 from stages.data import Frames, float_images, load_frames
 from stages.domains import domain_spec
@@ -98,15 +100,20 @@ def contrastive_logits(
     device: torch.device,
     c: np.ndarray,
     alter: Alter | None = None,
+    anchors: BalancedAnchors | None = None,
 ) -> torch.Tensor:
     """(G, P, P + M + A + H) logits for the G contexts c: each anchor against its positive, the other
     anchors' positives, extra frames of its context, the positives as `alter` changes them and
-    hallucinations of its context. The positive of anchor p is column p."""
+    hallucinations of its context. The positive of anchor p is column p. Anchors are drawn uniformly
+    over frames, or by `anchors` when given."""
     G, P, M = len(c), config.anchors_per_context, config.negatives
     A = P * config.altered_negatives if alter is not None else 0
     H = config.hallucinated_negatives if bank is not None else 0
     cc = np.repeat(c, P)
-    _, j, t, k = frames.sample_index(rng, G * P, config.max_k, config.min_k)
+    if anchors is None:
+        _, j, t, k = frames.sample_index(rng, G * P, config.max_k, config.min_k)
+    else:
+        j, t, k = anchors.sample(rng, cc, config.max_k, config.min_k)
     _, jn, tn, _ = frames.sample_index(rng, G * M, 1)
     positives = frames.observations[cc, j, t + k]
     parts = [frames.observations[cc, j, t], positives, frames.observations[np.repeat(c, M), jn, tn]]
@@ -119,9 +126,9 @@ def contrastive_logits(
     contexts = float_images(torch.cat([frames.contexts[np.repeat(c, n)] for n in counts]), device)
     z = model.embed(images, contexts).float()
     chunks = torch.split(z, [G * n for n in counts])
-    anchors, *candidates = (chunk.view(G, -1, chunk.shape[-1]) for chunk in chunks)
+    anchor_z, *candidates = (chunk.view(G, -1, chunk.shape[-1]) for chunk in chunks)
     with full_precision(device):
-        return torch.einsum("gpz,gqz->gpq", anchors @ model.W.T, torch.cat(candidates, dim=1))
+        return torch.einsum("gpz,gqz->gpq", anchor_z @ model.W.T, torch.cat(candidates, dim=1))
 
 
 def plausibility_loss(
@@ -148,13 +155,14 @@ def cpc_step(
     config: CpcConfig,
     device: torch.device,
     alter: Alter | None = None,
+    anchors: BalancedAnchors | None = None,
 ) -> Callable[[np.random.Generator, float], torch.Tensor]:
     """InfoNCE with `negatives` (CVAE samples, or None) and frames as `alter` changes them, plus the
-    plausibility loss when banks are given."""
+    plausibility loss when banks are given; anchors drawn by `anchors` when given."""
 
     def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         c = frames.choose_contexts(rng, config.contexts_per_batch)
-        logits = contrastive_logits(model, frames, negatives, config, rng, device, c, alter)
+        logits = contrastive_logits(model, frames, negatives, config, rng, device, c, alter, anchors)
         G, P, _ = logits.shape
         labels = torch.arange(P, device=device).repeat(G)
         loss = F.cross_entropy(logits.reshape(G * P, -1), labels)
@@ -227,6 +235,28 @@ def domain_alteration(domain: str, config: CpcConfig) -> Alter | None:
     return alter
 
 
+def domain_strata(dataset: ArtifactInfo, config: CpcConfig) -> Strata | None:
+    """The domain's strata of frames when the config asks for balanced anchors (None when it does not)."""
+    if not config.balanced_anchors:
+        return None
+    strata = domain_spec(dataset.domain).anchor_strata
+    if strata is None:
+        raise HtmError(
+            f"the {dataset.domain} domain has no kinds of frame to balance; leave out --balanced-anchors"
+        )
+    return strata
+
+
+def check_steps_ahead(dataset: ArtifactInfo, config: CpcConfig) -> None:
+    with h5py.File(dataset.path, "r") as f:
+        length = f["observations"].shape[2] - 1
+    if config.min_k > length:
+        raise HtmError(
+            f"--min-k ({config.min_k}) exceeds the {length} steps of the dataset's trajectories; "
+            "choose a smaller one"
+        )
+
+
 def train_cpc(
     store: Store,
     dataset: ArtifactInfo,
@@ -239,11 +269,14 @@ def train_cpc(
 ) -> StageOutcome:
     config = resolved(config, device.type)
     alter = domain_alteration(dataset.domain, config)
+    strata = domain_strata(dataset, config)
+    check_steps_ahead(dataset, config)
     window = plan_window(dataset, config.image_size, memory)
     spec = cpc_spec(dataset, cvae_info, config, seed, window)
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size, window)
+        anchors = None if strata is None else balanced_anchors(dataset.path, strata, config.min_k)
         cvae = None if cvae_info is None else prepare(load_cvae(cvae_info, device), config.precision)
         if cvae is None:
             check_without_cvae(config)
@@ -263,7 +296,7 @@ def train_cpc(
                 banks = make_banks(cvae, frames, config, seed, device)
         negatives = banks.samples if banks is not None and config.hallucinated_negatives else None
         plausibility_banks = banks if config.plausibility_weight > 0 else None
-        step = cpc_step(model, frames, negatives, plausibility_banks, config, device, alter)
+        step = cpc_step(model, frames, negatives, plausibility_banks, config, device, alter, anchors)
         result = train_stage(model, step, config, seed, work, "train-cpc", frames.at_update)
         work.summary = {
             "accuracy": round(held_out_accuracy(model, frames, negatives, config, device), 4),

@@ -84,6 +84,14 @@ CASES: dict[str, tuple[object, str]] = {
         "--image-size must be a multiple of 8",
     ),
     "zero max k": (lambda i: ["train-cpc", "--max-k", "0"], "--max-k must be at least 1"),
+    "min k beyond the trajectories": (
+        lambda i: ["train-cpc", "--preset", "tiny", "--min-k", "50", "--max-k", "50"],
+        "--min-k (50) exceeds the",
+    ),
+    "balanced anchors without kinds of frame": (
+        lambda i: ["train-cpc", "--preset", "tiny", "--balanced-anchors"],
+        "the wall domain has no kinds of frame to balance; leave out --balanced-anchors",
+    ),
     "altered negatives without altered frames": (
         lambda i: ["train-cpc", "--altered-negatives", "1"],
         "the wall domain has no altered frames; leave --altered-negatives at 0",

@@ -18,7 +18,7 @@ from stages.domains.arm.scene import (
     ROBOT_GROUPS,
     build_model,
 )
-from stages.domains.arm.spec import SPEC
+from stages.domains.arm.spec import GRASP_RADIUS, SPEC
 from stages.domains.base import PlanScores, TaskLabels
 from stages.domains.boxes import segment_hits_box
 from stages.domains.json_fields import read_pair
@@ -28,9 +28,6 @@ STEP = 0.03
 """Metres the hand's mocap body moves per unit of action on each axis (actions lie in [-1, 1]^2)."""
 SUBSTEPS = 40
 """Physics steps of 2.5 ms per action: the hand settles within about 3 mm of its mocap body."""
-GRASP_RADIUS = 0.04
-"""The gripper grasps the block as soon as the hand's centre comes within this horizontal distance of the
-block's centre (checked after every physics step); the block is then welded to the hand and never let go."""
 HELD_FRACTION = 0.5
 """Share of random-interaction starts with the block already held. The others start with it free near the
 hand, which first reaches for it (`PULL_NOISE`), so that nine frames in ten hold it (the paper's 45,000 of

@@ -10,6 +10,10 @@ import numpy as np
 from stages.config import CollectConfig, CpcConfig, EvaluateConfig, GraphConfig, InverseConfig
 from stages.domains.base import DomainSpec
 
+GRASP_RADIUS = 0.04
+"""The gripper grasps the block as soon as the hand's centre comes within this horizontal distance of the
+block's centre (checked after every physics step); the block is then welded to the hand and never let go."""
+
 _REAL_FRAMES_ONLY: dict[str, Any] = {
     "hallucinated_negatives": 0,
     "plausibility_weight": 0.0,
@@ -40,6 +44,12 @@ def _block_moved(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return block_moved(images, rng)
 
 
+def _block_free(states: np.ndarray) -> np.ndarray:
+    """1 where the block lies free, 0 where it is held (within the grasp radius of the hand)."""
+    gap = np.linalg.norm(states[..., 2:4] - states[..., 0:2], axis=-1)
+    return (gap >= GRASP_RADIUS).astype(np.int64)
+
+
 SPEC = DomainSpec(
     name="arm",
     action_dim=2,
@@ -52,6 +62,7 @@ SPEC = DomainSpec(
     replan_every=100,
     nodes_from_frames=True,
     altered=_block_moved,
+    anchor_strata=_block_free,
     data_revision=1,
     presets={
         "tiny": {
