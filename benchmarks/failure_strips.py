@@ -1,6 +1,6 @@
 """One picture of an evaluation's failures: for every task that did not reach its goal, a row with the
-first plan (start to goal, at most `--images` of its images, evenly spaced) and, after a gap, the state
-the execution ended in, rendered by the domain.
+first plan (start to goal, at most `--images` of its images, evenly spaced) and, after a gap, the
+execution's last frame (from its video beside the evaluation).
 
     python benchmarks/failure_strips.py EVALUATION.h5 OUT.png [--method NAME] [--images N]
 
@@ -18,9 +18,7 @@ import cv2
 import h5py
 import numpy as np
 
-from stages.domains import make_domain
-from stages.images import resize, save_png
-from stages.tasks import held_out_tasks
+from stages.images import resize
 
 SIZE = 64
 GAP = 12
@@ -42,15 +40,19 @@ def evenly_spaced(images: np.ndarray, count: int) -> np.ndarray:
     return images[np.round(np.linspace(0, len(images) - 1, count)).astype(int)]
 
 
-def final_render(domain_name: str, context: np.ndarray, state: np.ndarray) -> np.ndarray:
-    """The final state drawn by the domain; blank where the domain will not start from it (an arm hand
-    that ended a hair beyond the area tasks may start in)."""
-    domain = make_domain(domain_name)
-    try:
-        domain.reset(context, state)
-    except ValueError:
+def last_frame(video: Path) -> np.ndarray:
+    """The last frame of an execution's video (uint8 RGB), or a blank tile when there is none."""
+    capture = cv2.VideoCapture(str(video))
+    frame = None
+    while True:
+        ok, image = capture.read()
+        if not ok:
+            break
+        frame = image
+    capture.release()
+    if frame is None:
         return np.full((SIZE, SIZE, 3), 255, np.uint8)
-    return domain.render()
+    return cv2.cvtColor(frame, cv2.COLOR_BGR2RGB)
 
 
 def row(plan: np.ndarray, end: np.ndarray, label: str, width: int) -> np.ndarray:
@@ -59,7 +61,7 @@ def row(plan: np.ndarray, end: np.ndarray, label: str, width: int) -> np.ndarray
     cv2.putText(canvas, label, (2, LABEL_HEIGHT - 3), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
     for i, image in enumerate(resize(plan, SIZE)):
         canvas[LABEL_HEIGHT:, i * (SIZE + 2) : i * (SIZE + 2) + SIZE] = image
-    x = len(plan) * (SIZE + 2) + GAP
+    x = width - SIZE
     canvas[LABEL_HEIGHT:, x : x + SIZE] = resize(end[None], SIZE)[0]
     return canvas
 
@@ -68,10 +70,8 @@ def failures(path: Path, method: str, images: int) -> np.ndarray:
     rows: list[np.ndarray] = []
     width = images * (SIZE + 2) + GAP + SIZE
     with h5py.File(path, "r") as f:
-        domain_name = str(f.attrs["domain"])
         groups = task_groups(f, method)
         names = sorted(name for name in groups if name.startswith("task-"))
-        tasks = held_out_tasks(domain_name, len(names))
         for name in names:
             group = groups[name]
             if bool(group.attrs["success"]):
@@ -83,7 +83,7 @@ def failures(path: Path, method: str, images: int) -> np.ndarray:
                 described = "held start" if bool(group.attrs["start_held"]) else "free start"
             label = f"task {index}: {described}; final distance {float(group.attrs['final_distance']):.3f}"
             plan = evenly_spaced(group["plan"][()], images)
-            end = final_render(domain_name, tasks[index].context, group["states"][-1])
+            end = last_frame(path.with_name(f"{path.stem}-{index:03d}.mp4"))
             rows.append(row(plan, end, label, width))
     if not rows:
         raise SystemExit(f"every task of {path} reached its goal")
@@ -99,7 +99,10 @@ def main() -> None:
     parser.add_argument("--method", default="htm")
     parser.add_argument("--images", type=int, default=12, help="plan images per row (default 12)")
     args = parser.parse_args()
-    save_png(args.out, failures(args.evaluation, args.method, args.images))
+    picture = cv2.cvtColor(failures(args.evaluation, args.method, args.images), cv2.COLOR_RGB2BGR)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(args.out), picture, [cv2.IMWRITE_PNG_COMPRESSION, 9]):
+        raise SystemExit(f"could not write {args.out}")
     print(args.out)
 
 
