@@ -21,7 +21,7 @@ import torch
 from artifacts.store import read_info
 from stages.build_graph import embed
 from stages.domains import make_domain
-from stages.domains.arm.spec import GRASP_RADIUS
+from stages.domains.arm.spec import GRASP_RADIUS, holds_block
 from stages.frame_nodes import draw_frames
 from stages.images import resize
 from stages.models import load_connectivity
@@ -49,7 +49,7 @@ def main() -> None:
     images, context = resize(frames_drawn, size), resize(context[None], size)[0]
     with h5py.File(dataset.path, "r") as f:
         states = f["states"][()].reshape(-1, 4)[flat]
-    held = np.linalg.norm(states[:, :2] - states[:, 2:], axis=1) < GRASP_RADIUS
+    is_held = holds_block(states)
     model = load_connectivity(connectivity, device).eval()
     node_z = embed(model, images, context, device).float()
     domain = make_domain("arm")
@@ -64,13 +64,13 @@ def main() -> None:
         with torch.no_grad():
             scores = model.log_scores(start_z, node_z).float().numpy()[0]
         block = task.start[2:]
-        reachable = held & (np.linalg.norm(states[:, 2:] - block, axis=1) < GRASP_RADIUS)
+        reachable = is_held & (np.linalg.norm(states[:, 2:] - block, axis=1) < GRASP_RADIUS)
         ranks = np.flatnonzero(reachable[np.argsort(-scores)])
         best = str(ranks[0] + 1) if len(ranks) else "-"
         plan = plans[f"task-{index:03d}"].astype(int)
         first = int(np.abs(images.astype(int) - plan[1]).reshape(len(images), -1).sum(1).argmin())
         moved = np.linalg.norm(states[first, 2:] - block)
-        print(f"| {index} | {reachable.sum()} | {best} | {'yes' if held[first] else 'no'} | {moved:.2f} |")
+        print(f"| {index} | {reachable.sum()} | {best} | {'yes' if is_held[first] else 'no'} | {moved:.2f} |")
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ from stages.domains.arm.scene import (
     ROBOT_GROUPS,
     build_model,
 )
-from stages.domains.arm.spec import GRASP_RADIUS, SPEC
+from stages.domains.arm.spec import GRASP_RADIUS, SPEC, holds_block
 from stages.domains.base import PlanScores, TaskLabels
 from stages.domains.boxes import segment_hits_box
 from stages.domains.json_fields import read_pair
@@ -46,8 +46,7 @@ TASK_MIN_DISTANCE = 0.3
 
 def is_held(state: np.ndarray) -> bool:
     """A block within the grasp radius of the hand is held (the grasp rule makes the two the same)."""
-    state = np.asarray(state, np.float64)
-    return bool(np.hypot(*(state[2:4] - state[0:2])) < GRASP_RADIUS)
+    return bool(holds_block(state))
 
 
 class ArmDomain:

@@ -44,10 +44,16 @@ def _block_moved(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return block_moved(images, rng)
 
 
+def holds_block(states: np.ndarray) -> np.ndarray:
+    """Per state (..., 4): is the block within the grasp radius of the hand (the grasp rule makes that
+    the same as held)."""
+    states = np.asarray(states, np.float64)
+    return np.hypot(states[..., 2] - states[..., 0], states[..., 3] - states[..., 1]) < GRASP_RADIUS
+
+
 def _block_free(states: np.ndarray) -> np.ndarray:
-    """1 where the block lies free, 0 where it is held (within the grasp radius of the hand)."""
-    gap = np.linalg.norm(states[..., 2:4] - states[..., 0:2], axis=-1)
-    return (gap >= GRASP_RADIUS).astype(np.int64)
+    """1 where the block lies free, 0 where it is held."""
+    return (~holds_block(states)).astype(np.int64)
 
 
 SPEC = DomainSpec(
