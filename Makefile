@@ -5,16 +5,18 @@ TORCH ?= torch==2.13.0
 # Sawyer scene files for the arm domain, read from the installed package (its code is never imported).
 METAWORLD ?= metaworld==3.1.1
 STORE ?= htm-store
+# The exact versions the documented figures were measured with (shipped in the package for `htm doctor`).
+CONSTRAINTS := htmcli/constraints.txt
 export MUJOCO_GL ?= egl
 
 .PHONY: install test lint demo clean-store
 
-$(VENV)/.installed: pyproject.toml Makefile
+$(VENV)/.installed: pyproject.toml Makefile $(CONSTRAINTS)
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet "$(TORCH)"
-	$(PY) -m pip install --quiet -e ".[dev]"
-	$(PY) -m pip install --quiet --no-deps "$(METAWORLD)"
+	$(PY) -m pip install --quiet -c $(CONSTRAINTS) "$(TORCH)"
+	$(PY) -m pip install --quiet -c $(CONSTRAINTS) -e ".[dev]"
+	$(PY) -m pip install --quiet -c $(CONSTRAINTS) --no-deps "$(METAWORLD)"
 	touch $@
 
 install: $(VENV)/.installed

@@ -12,6 +12,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -41,9 +42,11 @@ STORE_LOCK = "store.lock"
 
 
 def htm_version() -> str:
-    from htmcli import __version__
-
-    return __version__
+    """The installed htm distribution's version; "0+unknown" when htm is not installed."""
+    try:
+        return metadata.version("htm")
+    except metadata.PackageNotFoundError:
+        return "0+unknown"
 
 
 @dataclass(frozen=True)

@@ -19,13 +19,13 @@ import numpy as np
 import torch
 
 from artifacts.store import read_info
-from stages.build_graph import embed
+from stages.data.images import resize
+from stages.data.tasks import held_out_tasks
 from stages.domains import make_domain
 from stages.domains.arm.spec import GRASP_RADIUS, holds_block
-from stages.frame_nodes import draw_frames
-from stages.images import resize
-from stages.models import load_connectivity
-from stages.tasks import held_out_tasks
+from stages.nets.load import load_connectivity
+from stages.planning.build_graph import embed
+from stages.planning.frame_nodes import draw_frames
 
 
 def input_path(attrs: h5py.AttributeManager, role: str) -> Path:

@@ -22,17 +22,17 @@ import numpy as np
 import torch
 
 from artifacts.store import Store
-from stages.build_graph import embed
-from stages.config import PlanConfig
+from stages.core.config import PlanConfig
+from stages.data.images import display_size, resize, save_png, strip
+from stages.data.tasks import held_out_tasks, render_task
 from stages.domains.arm import geometry
 from stages.domains.arm.domain import ArmDomain, is_held
 from stages.domains.arm.feasibility import check_plan
-from stages.frame_nodes import draw_frames
-from stages.images import display_size, resize, save_png, strip
-from stages.models import load_connectivity
-from stages.plan import Graph, Planner
-from stages.planning import normalised_log_scores
-from stages.tasks import held_out_tasks, render_task
+from stages.nets.load import load_connectivity
+from stages.planning.build_graph import embed
+from stages.planning.frame_nodes import draw_frames
+from stages.planning.planner import Graph, Planner
+from stages.planning.search import normalised_log_scores
 
 CPU = torch.device("cpu")
 DISTANCE_BANDS = ((0.08, 0.12), (0.12, 0.16), (0.16, 0.20))

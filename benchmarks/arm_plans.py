@@ -20,9 +20,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from stages.data.images import display_size, save_png, strip
 from stages.domains.arm.domain import is_held
 from stages.domains.arm.feasibility import check_plan
-from stages.images import display_size, save_png, strip
 
 
 def task_groups(f: h5py.File, method: str) -> h5py.Group:

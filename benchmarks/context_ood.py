@@ -16,10 +16,10 @@ import numpy as np
 import torch
 
 from artifacts.store import Store
-from stages.context_ood import WARN_ABOVE, score_context, training_contexts
+from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
-from stages.models import load_cvae
-from stages.tasks import held_out_task, render_task
+from stages.nets.load import load_cvae
+from stages.planning.context_ood import WARN_ABOVE, score_context, training_contexts
 
 CPU = torch.device("cpu")
 

@@ -18,7 +18,7 @@ import cv2
 import h5py
 import numpy as np
 
-from stages.images import resize
+from stages.data.images import resize
 
 SIZE = 64
 GAP = 12

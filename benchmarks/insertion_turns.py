@@ -20,12 +20,12 @@ import numpy as np
 import torch
 
 from artifacts.store import ArtifactInfo, Store
-from stages.build_graph import embed
+from stages.data.images import resize
+from stages.data.tasks import held_out_tasks, render_task
 from stages.domains import make_domain
-from stages.images import resize
-from stages.models import load_connectivity, load_inverse
-from stages.nets import to_tensor
-from stages.tasks import held_out_tasks, render_task
+from stages.nets.layers import to_tensor
+from stages.nets.load import load_connectivity, load_inverse
+from stages.planning.build_graph import embed
 
 CPU = torch.device("cpu")
 OFFSETS = np.linspace(-np.pi, np.pi, 17)

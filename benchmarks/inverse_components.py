@@ -18,10 +18,10 @@ import numpy as np
 import torch
 
 from artifacts.store import Store
-from stages.config import InverseConfig
-from stages.data import load_frames
-from stages.models import load_inverse
-from stages.train_inverse import inverse_batch
+from stages.core.config import InverseConfig
+from stages.data.datasets import load_frames
+from stages.nets.load import load_inverse
+from stages.training.train_inverse import inverse_batch
 
 CPU = torch.device("cpu")
 PAIRS = 1024

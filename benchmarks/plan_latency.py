@@ -21,15 +21,18 @@ import numpy as np
 import torch
 
 from artifacts.store import Store
-from stages.build_graph import embed, plausible_nodes
-from stages.config import CpcConfig, CvaeConfig, HallucinateConfig, PlanConfig, preset_config
+from stages.core.config import CpcConfig, CvaeConfig, HallucinateConfig, PlanConfig
+from stages.core.precision import PRECISIONS, prepare, resolve
+from stages.core.presets import preset_config
+from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
-from stages.hallucinate import draw_nodes
-from stages.models import load_connectivity, load_cvae
-from stages.nets import CVAE, Connectivity, to_tensor, to_uint8
-from stages.plan import Graph, Planner
-from stages.precision import PRECISIONS, prepare, resolve
-from stages.tasks import held_out_task, render_task
+from stages.nets.connectivity import Connectivity
+from stages.nets.cvae import CVAE
+from stages.nets.layers import to_tensor, to_uint8
+from stages.nets.load import load_connectivity, load_cvae
+from stages.planning.build_graph import embed, plausible_nodes
+from stages.planning.hallucinate import draw_nodes
+from stages.planning.planner import Graph, Planner
 
 CPU = torch.device("cpu")
 
@@ -99,7 +102,7 @@ def main() -> None:
     print(f"precision: {precision}")
     size = cvae.hparams["image_size"]
     domain = make_domain("wall")
-    from stages.images import resize
+    from stages.data.images import resize
 
     context, start, goal = (resize(im, size) for im in render_task(domain, held_out_task(domain, "test", 0)))
     columns = ("samples", "nodes", "hallucinate", "embed", "score", "search", "new ctx", "known", "ratio")

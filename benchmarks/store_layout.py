@@ -24,11 +24,13 @@ import torch
 
 from artifacts.h5io import COMPRESS_FROM_BYTES, storage_options
 from artifacts.store import Store, read_info
-from stages.config import GraphConfig, HallucinateConfig, PlanConfig, preset_config
+from stages.core.config import GraphConfig, HallucinateConfig, PlanConfig
+from stages.core.presets import preset_config
+from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
-from stages.models import load_connectivity
-from stages.plan import Graph, Planner, prepare_graph
-from stages.tasks import held_out_task, render_task
+from stages.nets.load import load_connectivity
+from stages.planning.planner import Graph, Planner
+from stages.planning.task_graph import prepare_graph
 
 CPU = torch.device("cpu")
 IMAGE_NAMES = ("images", "context")
@@ -91,7 +93,7 @@ def main() -> None:
             CPU,
         )
         size = cpc.hparams["image_size"]
-        from stages.images import resize
+        from stages.data.images import resize
 
         start, goal = resize(start, size), resize(goal, size)
         copies = {

@@ -20,21 +20,18 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from stages.collect import _collect_contexts, default_workers
-from stages.config import (
-    CollectConfig,
-    CpcConfig,
-    CvaeConfig,
-    HallucinateConfig,
-    InverseConfig,
-    preset_config,
-)
-from stages.data import Frames
-from stages.nets import CVAE, Connectivity, InverseModel
-from stages.precision import autocast, cpu_has_fast_bf16, prepare
-from stages.train_cpc import Banks, cpc_step
-from stages.train_cvae import cvae_step
-from stages.train_inverse import inverse_step
+from stages.core.config import CollectConfig, CpcConfig, CvaeConfig, HallucinateConfig, InverseConfig
+from stages.core.precision import autocast, cpu_has_fast_bf16, prepare
+from stages.core.presets import preset_config
+from stages.data.collect import _collect_contexts, default_workers
+from stages.data.datasets import Frames
+from stages.nets.connectivity import Connectivity
+from stages.nets.cvae import CVAE
+from stages.nets.inverse import InverseModel
+from stages.training.cpc_banks import Banks
+from stages.training.cpc_losses import cpc_step
+from stages.training.train_cvae import cvae_step
+from stages.training.train_inverse import inverse_step
 
 CPU = torch.device("cpu")
 PRECISIONS = ("fp32", "bf16")
@@ -187,9 +184,9 @@ def plan_latency(repeats: int) -> None:
     """The new-context and known-context plan at the quick preset's 1,000 samples, in each precision."""
     from plan_latency import networks, new_context_plan
 
+    from stages.data.images import resize
+    from stages.data.tasks import held_out_task, render_task
     from stages.domains import make_domain
-    from stages.images import resize
-    from stages.tasks import held_out_task, render_task
 
     cvae, cpc = networks(None, None)
     domain = make_domain("wall")

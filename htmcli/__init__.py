@@ -1,3 +1,5 @@
 """The `htm` command-line interface."""
 
-__version__ = "0.1.0"
+from artifacts.store import htm_version
+
+__version__ = htm_version()

@@ -9,8 +9,8 @@ from collections.abc import Callable
 import typer
 
 from artifacts.errors import HtmError
-from htmcli import data, evaluation, inspect, maintenance, planning, train
-from stages.runner import is_disk_full
+from htmcli import data, doctor, evaluation, inspect, maintenance, planning, train
+from stages.core.runner import is_disk_full
 
 app = typer.Typer(
     name="htm",
@@ -42,9 +42,11 @@ COMMANDS: dict[str, Callable[..., None]] = {
     "verify": maintenance.verify_command,
     "gc": maintenance.gc_command,
     "rm": maintenance.rm_command,
+    "doctor": doctor.doctor_command,
 }
 for name, function in COMMANDS.items():
     app.command(name)(function)
+app.callback()(doctor.root_options)
 
 
 def main() -> None:

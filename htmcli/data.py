@@ -11,9 +11,10 @@ from artifacts.errors import HtmError
 from htmcli.fields import Common, ConfigOption, Overrides, with_options
 from htmcli.options import DomainOpt, WorkersOpt
 from htmcli.session import checked_domain
-from stages.config import CollectConfig, preset_config
+from stages.core.config import CollectConfig
+from stages.core.presets import preset_config
+from stages.data.tasks import SPLITS, held_out_task, write_task_dir
 from stages.domains import make_domain
-from stages.tasks import SPLITS, held_out_task, write_task_dir
 
 COLLECT_OPTIONS = (
     ConfigOption(CollectConfig, "n_contexts", 1, flag="--contexts"),
@@ -34,7 +35,7 @@ def collect_command(
     simulator states, one context image and the domain parameters per context). Resumes after a kill."""
     session = common.session()
     config = preset_config(CollectConfig, common.preset, checked_domain(domain), **overrides)
-    from stages.collect import collect
+    from stages.data.collect import collect
 
     if workers is not None and workers < 1:
         raise HtmError(f"--workers must be at least 1, got {workers}")

@@ -26,11 +26,13 @@ from htmcli.options import (
 from htmcli.planning import EXECUTE_OPTIONS, planning_settings, resolve_models
 from htmcli.session import Session, checked_domain
 from htmcli.train import MEMORY_OPTIONS, memory_config
-from stages import progress
-from stages.config import EvaluateConfig, field_help, preset_config
-from stages.pipeline import Pipeline, cached_run, run_pipeline
-from stages.precision import resolve as resolve_precision
-from stages.tasks import held_out_tasks, read_tasks, split_size
+from stages.core import progress
+from stages.core.config import EvaluateConfig
+from stages.core.field_help import field_help
+from stages.core.precision import resolve as resolve_precision
+from stages.core.presets import preset_config
+from stages.data.tasks import held_out_tasks, read_tasks, split_size
+from stages.evaluation.pipeline import Pipeline, cached_run, run_pipeline
 
 MethodsOpt = Annotated[
     str,
@@ -104,12 +106,12 @@ def evaluate_command(
         video=optional_model(session, video, "video", domain_name, needs),
     )
     settings = planning_settings(common, task_list[0].domain, overrides, dev.type)
-    from stages.evaluate import evaluate
+    from stages.evaluation.evaluate import evaluate
 
     outcome = evaluate(session.store, task_list, models, settings, dev, common.force, chosen)
     extra = {}
     if report is not None:
-        from stages.report import write_report
+        from stages.evaluation.report import write_report
 
         extra["report"] = str(write_report([outcome.info], report).resolve())
     session.emit(outcome, **extra)
@@ -143,7 +145,7 @@ def report_command(
     results.md and results.json into --out."""
     session = common.session()
     infos = [session.resolve(ref, "evaluation") for ref in evaluations]
-    from stages.report import write_report
+    from stages.evaluation.report import write_report
 
     index = write_report(infos, out).resolve()
     session.emit_data({"report": str(index), "evaluations": [i.id for i in infos]}, str(index))

@@ -29,7 +29,7 @@ from htmcli.options import (
     at_least,
 )
 from htmcli.session import Session, device
-from stages.config import field_help
+from stages.core.field_help import field_help
 
 if TYPE_CHECKING:
     import torch

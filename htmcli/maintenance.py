@@ -16,7 +16,7 @@ from htmcli.fields import Common, with_options
 from htmcli.inspect import human_size
 from htmcli.options import at_least
 from htmcli.session import Session
-from stages import progress
+from stages.core import progress
 
 STORE_OPTIONS = ("store", "json_out", "quiet")
 

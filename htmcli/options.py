@@ -9,7 +9,9 @@ from typing import Annotated, TypeVar
 import typer
 
 from artifacts.errors import HtmError
-from stages.config import PRESETS, CvaeConfig, field_help
+from stages.core.config import CvaeConfig
+from stages.core.field_help import field_help
+from stages.core.presets import PRESETS
 
 N = TypeVar("N", int, float)
 

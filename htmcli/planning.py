@@ -15,20 +15,15 @@ from artifacts.store import ArtifactInfo
 from htmcli.fields import STAGE, Common, ConfigOption, Overrides, config_options, fields_of, with_options
 from htmcli.options import AllowStretchOpt, ConnectivityRef, CvaeRef, FramesRef, InverseRef, NodesRef
 from htmcli.session import Session
-from stages import progress
-from stages.config import (
-    ExecuteConfig,
-    GraphConfig,
-    HallucinateConfig,
-    PlanConfig,
-    preset_config,
-)
+from stages.core import progress
+from stages.core.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
+from stages.core.precision import resolve as resolve_precision
+from stages.core.presets import preset_config
+from stages.core.specs import Models, PlanningSettings
+from stages.data.images import contact_sheet, load_image, save_png
+from stages.data.tasks import read_tasks
 from stages.domains import domain_spec
-from stages.images import contact_sheet, load_image, save_png
-from stages.planning import WEIGHTS
-from stages.precision import resolve as resolve_precision
-from stages.specs import Models, PlanningSettings
-from stages.tasks import read_tasks
+from stages.planning.search import WEIGHTS
 
 C = TypeVar("C")
 ImagePath = Annotated[Path, typer.Option(help="A PNG or JPEG image.")]
@@ -122,7 +117,7 @@ def hallucinate_command(
     config = preset_config(
         HallucinateConfig, common.preset, cvae_info.domain, **overrides, precision=common.precision
     )
-    from stages.hallucinate import hallucinate
+    from stages.planning.hallucinate import hallucinate
 
     outcome = hallucinate(session.store, cvae_info, image, config, common.seed, common.device(), common.force)
     sheet = outcome.info.path.with_suffix(".png")
@@ -163,7 +158,7 @@ def build_graph_command(
         nodes_info = session.resolve(nodes, "nodes")
     model = session.resolve(connectivity, "connectivity", nodes_info.domain)
     config = preset_config(GraphConfig, common.preset, nodes_info.domain, **overrides)
-    from stages.build_graph import build_graph
+    from stages.planning.build_graph import build_graph
 
     outcome = build_graph(session.store, nodes_info, model, config, common.device(), common.force)
     session.emit(outcome, rejected_sheet=rejected_sheet(outcome.info.path, nodes_info.path))
@@ -180,7 +175,7 @@ def frames_as_nodes(
     data = session.resolve(frames, "dataset")
     model = session.resolve(connectivity, "connectivity", data.domain)
     n = preset_config(HallucinateConfig, common.preset, data.domain, n_samples=count).n_samples
-    from stages.frame_nodes import frame_nodes
+    from stages.planning.frame_nodes import frame_nodes
 
     size = int(model.params["image_size"])
     return frame_nodes(session.store, data, n, common.seed, size, common.force).info
@@ -240,7 +235,8 @@ def plan_command(
     images = {role: domain_image(p, role, domain, allow_stretch) for role, p in roles}
     dev = common.device()
     settings = planning_settings(common, domain, overrides, dev.type)
-    from stages.plan import graph_for_task, plan_stage, strip_path, write_plan_gif
+    from stages.planning.plan import plan_stage, strip_path, write_plan_gif
+    from stages.planning.task_graph import graph_for_task
 
     nodes, graph = graph_for_task(session.store, models, images.get("context"), settings, dev, common.force)
     outcome = plan_stage(
@@ -265,9 +261,9 @@ def plan_command(
     }
     if context is not None:
         extra["context_ood"] = context_ood(nodes.info, context)
-        from stages.plan_map import write_plan_map
+        from stages.evaluation.plan_map import write_plan_map
 
-        extra["map"] = str(write_plan_map(outcome.info.path, nodes.info.path, graph.info.path))
+        extra["map"] = str(write_plan_map(domain, outcome.info.path, nodes.info.path, graph.info.path))
     if gif:
         extra["gif"] = str(write_plan_gif(outcome.info))
     session.emit(outcome, **extra)
@@ -292,7 +288,7 @@ def execute_command(
     tasks = read_tasks(task)
     models = resolve_models(session, cvae, connectivity, inverse, tasks[0].domain, frames)
     settings = planning_settings(common, tasks[0].domain, overrides, dev.type)
-    from stages.execute import execute, media_paths
+    from stages.control.execute import execute, media_paths
 
     outcome = execute(session.store, tasks, models, settings, dev, common.force)
     video, plan_png = media_paths(outcome.info, 0)

@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING, Any
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store, default_store_root
-from stages import progress
-from stages.runner import StageOutcome
+from stages.core import progress
+from stages.core.runner import StageOutcome
 
 if TYPE_CHECKING:
     import torch
@@ -75,6 +75,6 @@ def checked_domain(name: str) -> str:
 def device(name: str) -> torch.device:
     if name not in DEVICES:
         raise HtmError(f"unknown device {name!r}; choose one of {', '.join(DEVICES)}")
-    from stages.training import choose_device
+    from stages.training.loop import choose_device
 
     return choose_device(name)

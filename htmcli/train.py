@@ -9,15 +9,15 @@ from artifacts.store import ArtifactInfo
 from htmcli.fields import STAGE, Common, ConfigOption, Overrides, config_options, fields_of, with_options
 from htmcli.options import CvaeRef, DatasetRef
 from htmcli.session import Session
-from stages.config import (
+from stages.core.config import (
     ClassifierConfig,
     CpcConfig,
     CvaeConfig,
     InverseConfig,
     MemoryConfig,
     VideoConfig,
-    preset_config,
 )
+from stages.core.presets import preset_config
 from stages.domains import domain_spec
 
 C = TypeVar("C")
@@ -73,7 +73,7 @@ def train_cvae_command(dataset: DatasetRef = None, *, overrides: Overrides, comm
     last finished epoch after a kill."""
     session, data, config = training_inputs(common, dataset, CvaeConfig, overrides)
     check_image_size(config.image_size, config.channels)
-    from stages.train_cvae import train_cvae
+    from stages.training.train_cvae import train_cvae
 
     memory = memory_config(common, overrides)
     session.emit(train_cvae(session.store, data, config, common.seed, common.device(), common.force, memory))
@@ -120,7 +120,7 @@ def train_cpc_command(
     if config.min_k > config.max_k:
         raise HtmError(f"--min-k ({config.min_k}) must not exceed --max-k ({config.max_k})")
     check_image_size(config.image_size, config.channels)
-    from stages.train_cpc import train_cpc
+    from stages.training.train_cpc import train_cpc
 
     memory = memory_config(common, overrides)
     session.emit(
@@ -142,7 +142,7 @@ def train_inverse_command(dataset: DatasetRef = None, *, overrides: Overrides, c
         raise HtmError("--action-bins must be 0 (regress the action) or at least 2")
     session, data, config = training_inputs(common, dataset, InverseConfig, overrides)
     check_image_size(config.image_size, config.channels)
-    from stages.train_inverse import train_inverse
+    from stages.training.train_inverse import train_inverse
 
     memory = memory_config(common, overrides)
     session.emit(
@@ -166,7 +166,7 @@ def train_classifier_command(
     has_cvae = cvae is not None or bool(session.store.list_artifacts("cvae", data.domain))
     wants_cvae = config.init_from_cvae and has_cvae
     cvae_info = session.resolve(cvae, "cvae", data.domain) if wants_cvae else None
-    from stages.train_classifier import train_classifier
+    from stages.training.train_classifier import train_classifier
 
     memory = memory_config(common, overrides)
     session.emit(
@@ -185,7 +185,7 @@ def train_video_command(dataset: DatasetRef = None, *, overrides: Overrides, com
     writes a `video` artifact (used by `htm evaluate --methods vf-mse,vf-green`)."""
     check_positive(overrides, "rollout")
     session, data, config = training_inputs(common, dataset, VideoConfig, overrides, by_domain=False)
-    from stages.train_video import train_video
+    from stages.training.train_video import train_video
 
     memory = memory_config(common, overrides)
     session.emit(train_video(session.store, data, config, common.seed, common.device(), common.force, memory))

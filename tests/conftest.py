@@ -13,11 +13,12 @@ import torch
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from artifacts.store import ArtifactInfo, Store  # noqa: E402
-from stages.collect import collect  # noqa: E402
-from stages.config import CollectConfig, CpcConfig, CvaeConfig, InverseConfig, preset_config  # noqa: E402
-from stages.train_cpc import train_cpc  # noqa: E402
-from stages.train_cvae import train_cvae  # noqa: E402
-from stages.train_inverse import train_inverse  # noqa: E402
+from stages.core.config import CollectConfig, CpcConfig, CvaeConfig, InverseConfig
+from stages.core.presets import preset_config
+from stages.data.collect import collect
+from stages.training.train_cpc import train_cpc
+from stages.training.train_cvae import train_cvae
+from stages.training.train_inverse import train_inverse
 
 CPU = torch.device("cpu")
 

@@ -1,13 +1,16 @@
 """The simulated domains, looked up by name.
 
-Each domain is a package here exposing `SPEC` (its facts and defaults) and `make_domain()` (its
-simulator); adding a domain means adding its package and listing it in `_PACKAGES`.
+Each domain is a package here exposing `SPEC` (its facts and defaults), `make_domain()` (its
+simulator) and `agent_pixel(image)` (where its agent is in an image); adding a domain means adding its
+package and listing it in `_PACKAGES`.
 """
 
 from __future__ import annotations
 
 import os
 from types import ModuleType
+
+import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -42,6 +45,13 @@ def stress_split(name: str) -> ModuleType | None:
     return split
 
 
+def agent_pixel(name: str, image: np.ndarray) -> np.ndarray | None:
+    """(row, col) pixel centre of the domain's agent in a uint8 (h, w, 3) image, read off its colours; None
+    where the image shows none. ValueError for an unknown name."""
+    found: np.ndarray | None = _package(name).agent_pixel(image)
+    return found
+
+
 def make_domain(name: str) -> Domain:
     """A fresh simulator of the domain; ValueError for an unknown name."""
     domain: Domain = _package(name).make_domain()
@@ -53,6 +63,7 @@ __all__ = [
     "DomainSpec",
     "PlanScores",
     "TaskLabels",
+    "agent_pixel",
     "domain_names",
     "domain_spec",
     "make_domain",

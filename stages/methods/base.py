@@ -8,9 +8,9 @@ from typing import Any, Protocol
 import torch
 
 from artifacts.store import Store
-from stages.execute import Episode
-from stages.specs import Models, PlanningSettings
-from stages.tasks import Task
+from stages.control.episode import Episode
+from stages.core.specs import Models, PlanningSettings
+from stages.data.tasks import Task
 
 
 @dataclass(frozen=True)

@@ -7,9 +7,10 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from stages.execute import Episode, run_tasks
+from stages.control.episode import Episode
+from stages.control.execute import run_tasks
+from stages.data.tasks import Task
 from stages.methods.base import MethodContext
-from stages.tasks import Task
 
 SCORERS = ("cpc", "bce")
 

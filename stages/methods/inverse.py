@@ -9,16 +9,17 @@ import numpy as np
 import torch
 
 from artifacts.errors import HtmError
-from stages import progress
+from stages.control.episode import Episode, Limits, score_outcome
+from stages.core import progress
+from stages.data.images import resize
+from stages.data.tasks import Task, render_task
 from stages.domains import make_domain
 from stages.domains.base import Domain
-from stages.execute import Episode, Limits, score_outcome
-from stages.images import resize
 from stages.methods.base import MethodContext
-from stages.models import load_inverse
-from stages.nets import InverseModel, to_tensor
-from stages.plan import VisualPlan
-from stages.tasks import Task, render_task
+from stages.nets.inverse import InverseModel
+from stages.nets.layers import to_tensor
+from stages.nets.load import load_inverse
+from stages.planning.planner import VisualPlan
 
 
 def goal_only_plan(start: np.ndarray, goal: np.ndarray) -> VisualPlan:

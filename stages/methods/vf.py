@@ -14,20 +14,21 @@ from typing import Any
 import numpy as np
 import torch
 
-from stages import progress
-from stages.cem import CemResult, cem
-from stages.config import ForesightConfig, preset_config
+from stages.control.episode import Episode, Limits, score_outcome
+from stages.core import progress
+from stages.core.config import ForesightConfig
+from stages.core.presets import preset_config
+from stages.data.images import resize
+from stages.data.tasks import Task, render_task
 from stages.domains import make_domain
 from stages.domains.base import Domain
 from stages.domains.segmentation import COLOUR_MARGIN
-from stages.execute import Episode, Limits, score_outcome
-from stages.images import resize
 from stages.methods.base import MethodContext
-from stages.models import load_model
-from stages.nets import to_tensor, to_uint8
-from stages.plan import VisualPlan
-from stages.tasks import Task, render_task
-from stages.video_net import VideoPredictor
+from stages.nets.layers import to_tensor, to_uint8
+from stages.nets.load import load_model
+from stages.nets.video import VideoPredictor
+from stages.planning.cem import CemResult, cem
+from stages.planning.planner import VisualPlan
 
 NO_AGENT_DISTANCE = 2**0.5
 """Cost of a frame without any agent-coloured pixel: the largest distance within the image."""

@@ -221,7 +221,7 @@ def test_bad_device_and_weight(tiny_pipeline, tmp_path: Path) -> None:
 
 
 def test_images_written_as_png_can_be_read_back(tmp_path: Path) -> None:
-    from stages.images import load_image, save_png
+    from stages.data.images import load_image, save_png
 
     image = np.random.default_rng(0).integers(0, 255, (64, 64, 3), dtype=np.uint8)
     save_png(tmp_path / "x.png", image)

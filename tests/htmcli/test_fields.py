@@ -10,7 +10,8 @@ from typer.testing import CliRunner
 
 from artifacts.errors import HtmError
 from htmcli.fields import Common, ConfigOption, Overrides, fields_of, with_options
-from stages.config import CvaeConfig, GraphConfig, MemoryConfig, PlanConfig, field_help
+from stages.core.config import CvaeConfig, GraphConfig, MemoryConfig, PlanConfig
+from stages.core.field_help import field_help
 
 OPTIONS = (
     ConfigOption(CvaeConfig, "epochs", 1),

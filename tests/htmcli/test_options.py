@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from stages.config import MemoryConfig, field_help
+from stages.core.config import MemoryConfig
+from stages.core.field_help import field_help
 from tests.htmcli.test_cli import assert_one_line_error, htm
 
 

@@ -189,3 +189,9 @@ def score_plan(plan: np.ndarray, goal_image: np.ndarray) -> PlanScores:
     close = tolerance(MOVE_TOLERANCE, len(goal_image))
     reaches = goal is not None and last is not None and float(np.hypot(*(goal - last))) < close
     return PlanScores(seen / len(sightings), feasibility, float(check.feasible and reaches))
+
+
+def agent_pixel(image: np.ndarray) -> np.ndarray | None:
+    """(row, col) pixel centre of the block's green pixels in a uint8 (h, w, 3) image; None where
+    none show."""
+    return _centroid(green_mask(image))

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from stages.config import CollectConfig, CpcConfig, EvaluateConfig, GraphConfig, InverseConfig
+from stages.core.config import CollectConfig, CpcConfig, EvaluateConfig, GraphConfig, InverseConfig
 from stages.domains.base import DomainSpec
 
 GRASP_RADIUS = 0.04

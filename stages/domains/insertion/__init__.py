@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from stages.domains.insertion.scores import agent_pixel
 from stages.domains.insertion.spec import SPEC
 
 if TYPE_CHECKING:
@@ -16,4 +17,4 @@ def make_domain() -> Domain:
     return InsertionDomain()
 
 
-__all__ = ["SPEC", "make_domain"]
+__all__ = ["SPEC", "agent_pixel", "make_domain"]

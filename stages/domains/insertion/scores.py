@@ -167,3 +167,10 @@ def completeness(plan: np.ndarray, goal_image: np.ndarray, context_image: np.nda
     if len(plan) == 0:
         return 0.0
     return 1.0 if is_one_step(plan[-1], goal_image, red_mask(context_image)) else 0.0
+
+
+def agent_pixel(image: np.ndarray) -> np.ndarray | None:
+    """(row, col) pixel centre of the largest blue piece (the shape) of a uint8 (h, w, 3) image; None where
+    the image shows none."""
+    found = pieces(image)
+    return np.asarray(found[0].centroid, np.float64) if found else None

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from stages.config import CollectConfig, CvaeConfig, InverseConfig
+from stages.core.config import CollectConfig, CvaeConfig, InverseConfig
 from stages.domains.base import DomainSpec
 from stages.domains.insertion.shapes import MAX_CELLS
 from stages.domains.insertion.turned import turned_in_place

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from stages.domains.obstacle.scores import agent_pixel
 from stages.domains.obstacle.spec import SPEC
 
 if TYPE_CHECKING:
@@ -12,9 +13,9 @@ if TYPE_CHECKING:
 
 
 def make_domain() -> Domain:
-    from stages.domains.obstacle.scene import ObstacleDomain
+    from stages.domains.obstacle.domain import ObstacleDomain
 
     return ObstacleDomain()
 
 
-__all__ = ["SPEC", "make_domain"]
+__all__ = ["SPEC", "agent_pixel", "make_domain"]

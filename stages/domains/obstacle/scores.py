@@ -7,7 +7,7 @@ import numpy as np
 from stages.domains.base import PlanScores
 from stages.domains.obstacle.geometry import BLOCK_HALF, TABLE_HALF
 from stages.domains.obstacle.spec import SPEC
-from stages.domains.segmentation import SceneGeometry
+from stages.domains.segmentation import SceneGeometry, block_components
 from stages.domains.segmentation import score_plan as score_segmented_plan
 
 
@@ -19,3 +19,10 @@ def geometry(size_px: int) -> SceneGeometry:
 def score_plan(plan: np.ndarray, context_image: np.ndarray, goal_image: np.ndarray) -> PlanScores:
     size = np.asarray(context_image).shape[-2]
     return score_segmented_plan(plan, context_image, goal_image, geometry(size))
+
+
+def agent_pixel(image: np.ndarray) -> np.ndarray | None:
+    """(row, col) pixel centre of the largest block-coloured region of a uint8 (h, w, 3) image; None where
+    the image shows none."""
+    components = block_components(image, geometry(np.asarray(image).shape[0]))
+    return np.asarray(components[0].centroid, np.float64) if components else None

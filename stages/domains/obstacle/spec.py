@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from stages.config import CollectConfig, HallucinateConfig
+from stages.core.config import CollectConfig, HallucinateConfig
 from stages.domains.base import DomainSpec
 
 SPEC = DomainSpec(

@@ -8,11 +8,9 @@ of the concave shape), `around` (any other blocked task) and `none` (the straigh
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
-from stages.domains.base import TaskLabels
+from stages.domains.base import Domain, TaskLabels
 from stages.domains.obstacle.geometry import (
     MAX_TRIES,
     has_pocket,
@@ -20,9 +18,6 @@ from stages.domains.obstacle.geometry import (
     joints_of,
     overlaps_many,
 )
-
-if TYPE_CHECKING:
-    from stages.domains.obstacle.scene import ObstacleDomain
 
 MIN_TASK_DISTANCE = 1.0
 """Start and goal of a test task lie at least this far apart (more than the 0.75 success threshold)."""
@@ -73,7 +68,7 @@ def sample_pocket_state(context: np.ndarray, rng: np.random.Generator) -> np.nda
 
 
 def sample_test_task(
-    domain: ObstacleDomain, rng: np.random.Generator, index: int
+    domain: Domain, rng: np.random.Generator, index: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Test task `index`, of the kind TEST_KINDS[index % 8]; start and goal MIN_TASK_DISTANCE apart."""
     kind = TEST_KINDS[index % len(TEST_KINDS)]

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from stages.domains.wall import stress as STRESS  # noqa: N812
+from stages.domains.wall.scores import agent_pixel
 from stages.domains.wall.spec import SPEC
 
 if TYPE_CHECKING:
@@ -12,9 +13,9 @@ if TYPE_CHECKING:
 
 
 def make_domain() -> Domain:
-    from stages.domains.wall.scene import WallDomain
+    from stages.domains.wall.domain import WallDomain
 
     return WallDomain()
 
 
-__all__ = ["SPEC", "STRESS", "make_domain"]
+__all__ = ["SPEC", "agent_pixel", "STRESS", "make_domain"]

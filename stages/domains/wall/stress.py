@@ -17,10 +17,10 @@ opposite sides of the wall with the straight line between them blocked:
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from stages.domains.base import Domain
 from stages.domains.wall.geometry import (
     CONTEXT_HIGH,
     CONTEXT_LOW,
@@ -30,9 +30,6 @@ from stages.domains.wall.geometry import (
     STATE_LIMIT,
 )
 from stages.domains.wall.tasks import is_blocked
-
-if TYPE_CHECKING:
-    from stages.domains.wall.scene import WallDomain
 
 STRATA = ("narrow_gap", "edge_corridor", "wall_face", "table_corner", "in_gap")
 TASKS = 50
@@ -55,7 +52,7 @@ def stratum_of(index: int) -> str:
     return STRATA[index % len(STRATA)]
 
 
-def stress_task(domain: WallDomain, rng: np.random.Generator, stratum: str) -> Triple:
+def stress_task(domain: Domain, rng: np.random.Generator, stratum: str) -> Triple:
     """Context, start and goal of one task of `stratum`; the constrained state is the start or the goal at
     random."""
     if stratum not in STRATA:
@@ -69,7 +66,7 @@ def stress_task(domain: WallDomain, rng: np.random.Generator, stratum: str) -> T
 
 
 def _acceptable(
-    domain: WallDomain, stratum: str, context: np.ndarray, special: np.ndarray, other: np.ndarray
+    domain: Domain, stratum: str, context: np.ndarray, special: np.ndarray, other: np.ndarray
 ) -> bool:
     if domain.validate_state(context, special) or domain.validate_state(context, other):
         return False
@@ -109,7 +106,7 @@ def _along_wall(rng: np.random.Generator, centre: float) -> float:
     return float(rng.uniform(low, high))
 
 
-def _narrow_gap(domain: WallDomain, rng: np.random.Generator) -> Triple:
+def _narrow_gap(domain: Domain, rng: np.random.Generator) -> Triple:
     context = _edge_wall(rng, 1, NARROW_Y)
     side = float(np.sign(context[1]))
     states = [_uniform_state(rng) for _ in range(2)]
@@ -118,26 +115,26 @@ def _narrow_gap(domain: WallDomain, rng: np.random.Generator) -> Triple:
     return context, states[0], states[1]
 
 
-def _edge_corridor(domain: WallDomain, rng: np.random.Generator) -> Triple:
+def _edge_corridor(domain: Domain, rng: np.random.Generator) -> Triple:
     context = _edge_wall(rng, 0, CORRIDOR_X)
     side = float(np.sign(context[0]))
     x = _beyond(rng, float(context[0]), INFLATED_HALF[0], side)
     return context, _f32(x, _along_wall(rng, float(context[1]))), _uniform_state(rng)
 
 
-def _wall_face(domain: WallDomain, rng: np.random.Generator) -> Triple:
+def _wall_face(domain: Domain, rng: np.random.Generator) -> Triple:
     context = domain.sample_context(rng)
     x = float(context[0]) + _sign(rng) * (INFLATED_HALF[0] + FACE_GAP)
     return context, _f32(x, _along_wall(rng, float(context[1]))), _uniform_state(rng)
 
 
-def _table_corner(domain: WallDomain, rng: np.random.Generator) -> Triple:
+def _table_corner(domain: Domain, rng: np.random.Generator) -> Triple:
     context = domain.sample_context(rng)
     corner = _f32(*(_sign(rng) * rng.uniform(LIMIT - CORNER, LIMIT) for _ in range(2)))
     return context, corner, _uniform_state(rng)
 
 
-def _in_gap(domain: WallDomain, rng: np.random.Generator) -> Triple:
+def _in_gap(domain: Domain, rng: np.random.Generator) -> Triple:
     context = _edge_wall(rng, 1, NARROW_Y)
     side = float(np.sign(context[1]))
     x = rng.uniform(context[0] - INFLATED_HALF[0], context[0] + INFLATED_HALF[0])
@@ -145,7 +142,7 @@ def _in_gap(domain: WallDomain, rng: np.random.Generator) -> Triple:
     return context, _f32(x, y), _uniform_state(rng)
 
 
-_DRAWS: dict[str, Callable[[WallDomain, np.random.Generator], Triple]] = {
+_DRAWS: dict[str, Callable[[Domain, np.random.Generator], Triple]] = {
     "narrow_gap": _narrow_gap,
     "edge_corridor": _edge_corridor,
     "wall_face": _wall_face,

@@ -2,15 +2,11 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
+from stages.domains.base import Domain
 from stages.domains.boxes import segment_hits_box
 from stages.domains.wall.geometry import INFLATED_HALF, MAX_TRIES
-
-if TYPE_CHECKING:
-    from stages.domains.wall.scene import WallDomain
 
 MIN_BLOCKED_DISTANCE = 0.5
 MIN_OPEN_DISTANCE = 0.3
@@ -38,7 +34,7 @@ def is_open_task(context: np.ndarray, start: np.ndarray, goal: np.ndarray) -> bo
 
 
 def sample_task(
-    domain: WallDomain, rng: np.random.Generator, blocked: bool
+    domain: Domain, rng: np.random.Generator, blocked: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A random context with a start and a goal, blocked or open as asked."""
     accept = is_blocked if blocked else is_open_task

@@ -3,11 +3,11 @@ import dataclasses
 import numpy as np
 import torch
 
+from stages.control.episode import Limits
+from stages.data.tasks import held_out_task
 from stages.domains import make_domain
-from stages.execute import Limits
 from stages.methods.inverse import drive_to_goal
-from stages.nets import InverseModel
-from stages.tasks import held_out_task
+from stages.nets.inverse import InverseModel
 
 
 def test_the_inverse_model_is_driven_at_the_goal_until_the_step_limit() -> None:

@@ -3,7 +3,7 @@ import pytest
 import torch
 
 from stages.methods.vf import NO_AGENT_DISTANCE, colour_centre_distance, green_centre, pixel_mse
-from stages.nets import to_tensor
+from stages.nets.layers import to_tensor
 
 SIDE = 32
 GREY = (200, 200, 200)
@@ -57,12 +57,12 @@ def test_pixel_mse_is_zero_on_the_goal_and_grows_with_difference() -> None:
 
 
 def test_foresight_episode_plans_predicted_frames_and_executes_part_of_them() -> None:
-    from stages.config import ForesightConfig
+    from stages.control.episode import Limits
+    from stages.core.config import ForesightConfig
+    from stages.data.tasks import held_out_task
     from stages.domains import make_domain
-    from stages.execute import Limits
     from stages.methods.vf import foresight_episode
-    from stages.tasks import held_out_task
-    from stages.video_net import VideoPredictor
+    from stages.nets.video import VideoPredictor
 
     torch.manual_seed(0)
     domain = make_domain("wall")

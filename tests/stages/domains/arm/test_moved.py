@@ -7,12 +7,12 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
+from stages.data.images import resize
 from stages.domains import domain_spec
 from stages.domains.arm.domain import ArmDomain
 from stages.domains.arm.feasibility import blue_mask, locate
 from stages.domains.arm.geometry import block_blocked
 from stages.domains.arm.moved import MIN_SHIFT_M, block_moved
-from stages.images import resize
 
 NO_CONTEXT = np.zeros(0, np.float32)
 HELD = [[0.2, 0.45, 0.2, 0.45], [-0.25, 0.75, -0.25, 0.75]]

@@ -7,9 +7,9 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
+from stages.data.images import resize
 from stages.domains.insertion import scores
 from stages.domains.insertion.domain import InsertionDomain, encode_shape
-from stages.images import resize
 
 ELL = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [3, 1]])
 BLOCKY = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [2, 0], [2, 1]])

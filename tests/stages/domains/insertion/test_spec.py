@@ -5,7 +5,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from stages.config import CollectConfig, preset_config
+from stages.core.config import CollectConfig
+from stages.core.presets import preset_config
 from stages.domains import domain_names, domain_spec, make_domain
 from stages.domains.insertion.domain import InsertionDomain
 

@@ -7,10 +7,10 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
+from stages.data.images import resize
 from stages.domains.insertion import scores
 from stages.domains.insertion.domain import InsertionDomain, encode_shape
 from stages.domains.insertion.turned import turned_in_place
-from stages.images import resize
 
 ELL = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [3, 1]])
 

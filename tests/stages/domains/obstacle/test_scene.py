@@ -9,7 +9,7 @@ import pytest
 
 from stages.domains import domain_names, domain_spec, make_domain
 from stages.domains.obstacle import geometry as geo
-from stages.domains.obstacle.scene import ObstacleDomain
+from stages.domains.obstacle.domain import ObstacleDomain
 from tests.stages.domains.obstacle.test_geometry import U_OPEN_LEFT
 
 U_JSON = {"joints_xy": [[-0.375, -0.375], [0.375, -0.375], [0.375, 0.375], [-0.375, 0.375]]}

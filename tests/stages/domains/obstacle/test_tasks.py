@@ -7,11 +7,11 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from stages.core.seeds import context_rng
+from stages.data.tasks import held_out_task
 from stages.domains import make_domain
 from stages.domains.obstacle import geometry as geo
 from stages.domains.obstacle.tasks import MIN_TASK_DISTANCE, task_labels
-from stages.seeds import context_rng
-from stages.tasks import held_out_task
 from tests.stages.domains.obstacle.test_geometry import U_OPEN_LEFT
 
 

@@ -10,8 +10,8 @@ import pytest
 from stages.domains import domain_names, domain_spec, make_domain
 from stages.domains.boxes import segment_hits_box
 from stages.domains.segmentation import SceneGeometry
+from stages.domains.wall.domain import WallDomain
 from stages.domains.wall.geometry import INFLATED_HALF, STATE_LIMIT, overlaps
-from stages.domains.wall.scene import WallDomain
 from stages.domains.wall.scores import geometry
 from stages.domains.wall.tasks import sample_task
 

@@ -8,11 +8,11 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
+from stages.data.tasks import Task, held_out_task
+from stages.domains.wall.domain import WallDomain
 from stages.domains.wall.geometry import INFLATED_HALF, STATE_LIMIT, TABLE_HALF, WALL_HALF
-from stages.domains.wall.scene import WallDomain
 from stages.domains.wall.stress import CORNER, CORRIDOR_X, NARROW_Y, STRATA, TASKS, stress_task
 from stages.domains.wall.tasks import is_blocked
-from stages.tasks import Task, held_out_task
 
 BLOCK_SIDE = 2 * (INFLATED_HALF[0] - WALL_HALF[0])
 

@@ -1,0 +1,1 @@
+"""The controller: one episode's record, the follower that executes a visual plan, and the `execute` stage."""

@@ -1,0 +1,133 @@
+"""`htm execute`: follow a visual plan in the simulator with the inverse model, replanning as it goes."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import h5py
+import numpy as np
+import torch
+
+from artifacts.errors import HtmError
+from artifacts.h5io import write_array, write_images, write_json_attr
+from artifacts.store import ArtifactInfo, Store
+from stages.control.episode import Episode
+from stages.control.follower import Densify, run_episode
+from stages.core import progress
+from stages.core.runner import StageOutcome, Work, Writer, run_stage
+from stages.core.specs import Models, PlanningSettings, execute_spec
+from stages.data.images import display_size, save_png, save_video, strip
+from stages.data.tasks import Task, render_task, tasks_digest
+from stages.domains import domain_spec, make_domain
+from stages.domains.base import Domain
+from stages.evaluation.metrics import aggregate
+from stages.nets.load import load_inverse
+from stages.planning.planner import Planner, make_planner
+from stages.planning.task_graph import graph_for_task
+
+
+def run_tasks(
+    store: Store, tasks: list[Task], models: Models, settings: PlanningSettings, device: torch.device
+) -> list[Episode]:
+    """Each task: hallucinate and build its context's graph (cached artifacts), then follow the plan."""
+    if models.inverse is None:
+        raise HtmError("executing a plan needs an inverse model; pass --inverse")
+    inverse = load_inverse(models.inverse, device)
+    episodes = []
+    domains: dict[str, Domain] = {}
+    with progress.bar("execute", len(tasks)) as advance:
+        for task in tasks:
+            domain = domains.setdefault(task.domain, make_domain(task.domain))
+            context_image, _, _ = render_task(domain, task)
+            started = time.perf_counter()
+            nodes, graph = graph_for_task(store, models, context_image, settings, device)
+            planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
+            prepare_seconds = time.perf_counter() - started
+            densify = denser_planner(store, models, context_image, settings, device)
+            episode = run_episode(domain, task, planner, inverse, settings.execute, device, densify)
+            episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images
+            episodes.append(episode)
+            advance(success=f"{sum(e.success for e in episodes)}/{len(episodes)}")
+    for domain in domains.values():
+        domain.close()
+    return episodes
+
+
+def denser_planner(
+    store: Store, models: Models, context_image: np.ndarray, settings: PlanningSettings, device: torch.device
+) -> Densify | None:
+    """Builds the planner over densify_factor times as many nodes of the context (None when off)."""
+    if not settings.execute.densify_after:
+        return None
+    count = round(settings.hallucinate.n_samples * settings.execute.densify_factor)
+    dense = dataclasses.replace(
+        settings, hallucinate=dataclasses.replace(settings.hallucinate, n_samples=count)
+    )
+
+    def build() -> Planner:
+        nodes, graph = graph_for_task(store, models, context_image, dense, device)
+        return make_planner(nodes.info, graph.info, models.connectivity, dense.plan, device)
+
+    return build
+
+
+def write_episode(group: h5py.Group, episode: Episode, with_frames: bool) -> None:
+    if with_frames:
+        write_images(group, "observations", np.stack(episode.observations))
+    write_array(group, "states", np.stack(episode.states))
+    write_array(group, "actions", np.stack(episode.actions) if episode.actions else episode.no_actions)
+    write_images(group, "plan", episode.plans[0].images)
+    for name, value in episode.summary().items():
+        group.attrs[name] = value
+    write_json_attr(group, "labels", sorted(episode.labels))
+
+
+def execute(
+    store: Store,
+    tasks: list[Task],
+    models: Models,
+    settings: PlanningSettings,
+    device: torch.device,
+    force: bool = False,
+) -> StageOutcome:
+    spec = execute_spec(tasks[0].domain, tasks_digest(tasks), models, settings)
+    episodes: list[Episode] = []
+
+    def compute(work: Work) -> Writer:
+        episodes.extend(run_tasks(store, tasks, models, settings, device))
+        if len(episodes) == 1:
+            work.summary = episodes[0].summary()
+        else:
+            work.summary = {
+                "success": [e.success for e in episodes],
+                "final_distance": [round(e.final_distance, 4) for e in episodes],
+                **aggregate(episodes),
+            }
+
+        def write(f: h5py.File) -> None:
+            for i, episode in enumerate(episodes):
+                write_episode(f.create_group(f"task-{i:03d}"), episode, with_frames=True)
+
+        return write
+
+    outcome = run_stage(store, spec, compute, force=force)
+    if episodes:
+        write_media(outcome.info, episodes)
+    return outcome
+
+
+def media_paths(info: ArtifactInfo, index: int) -> tuple[str, str]:
+    stem = info.path.with_suffix("")
+    return f"{stem}-{index:03d}.mp4", f"{stem}-{index:03d}-plan.png"
+
+
+def write_media(info: ArtifactInfo, episodes: list[Episode]) -> None:
+    """A video of each executed trajectory and a strip of its first plan, beside the artifact."""
+    from pathlib import Path
+
+    size = domain_spec(info.domain).image_size
+    for i, episode in enumerate(episodes):
+        video, plan_png = media_paths(info, i)
+        save_video(Path(video), np.stack(episode.observations))
+        save_png(Path(plan_png), strip(display_size(episode.plans[0].images, size)))

@@ -1,0 +1,135 @@
+"""The controller: follows a visual plan with the inverse model, replanning as it goes."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from stages.control.episode import Episode, Limits, score_outcome
+from stages.core.config import ExecuteConfig
+from stages.data.images import resize
+from stages.data.tasks import Task, render_task
+from stages.domains.base import Domain
+from stages.nets.inverse import InverseModel
+from stages.nets.layers import to_tensor
+from stages.planning.planner import Planner, VisualPlan
+
+
+class Follower:
+    """Chooses the waypoint and the action. A waypoint counts as reached when the energy model links the
+    observation to it as strongly as the plan's own edges; the target is then the one after the furthest
+    reached among the current and the next `lookahead` (never moving backwards along a plan), and the
+    action is the inverse model's towards it."""
+
+    def __init__(
+        self,
+        planner: Planner,
+        inverse: InverseModel,
+        context: np.ndarray,
+        device: torch.device,
+        lookahead: int = 0,
+        margin: float = 0.0,
+    ):
+        self.planner, self.inverse, self.device = planner, inverse, device
+        self.lookahead, self.margin = lookahead, margin
+        self.size = int(inverse.hparams["image_size"])
+        self.context = to_tensor(resize(context, self.size)[None], device)
+        self.target = 1
+
+    def reach_threshold(self, plan: VisualPlan) -> float:
+        """log p above which the observation counts as linked to a plan image (the plan's edge threshold)."""
+        base = plan.threshold if np.isfinite(plan.threshold) else float(np.log(1.0 / self.planner.size))
+        return base + self.margin
+
+    def advance(self, obs: np.ndarray, plan: VisualPlan) -> int:
+        z = self.planner.embed(obs[None])[0]
+        log_p = self.planner.log_p_to_plan(z, plan)
+        window = log_p[self.target : self.target + self.lookahead + 1]
+        linked = np.nonzero(window >= self.reach_threshold(plan))[0]
+        if linked.size:
+            self.target = min(len(plan.nodes) - 1, self.target + int(linked.max()) + 1)
+        return self.target
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, plan: VisualPlan) -> np.ndarray:
+        target = plan.images[self.advance(obs, plan)]
+        batch = to_tensor(resize(np.stack([obs, target]), self.size), self.device)
+        return self.inverse(batch[:1], batch[1:], self.context)[0].cpu().numpy()
+
+
+def stalled_region(planner: Planner, plan: VisualPlan, follower: Follower, alike: bool) -> list[int]:
+    """The graph nodes to leave out after a stall on the target waypoint: that waypoint or, when the target
+    is the goal, the waypoint the failed edge into the goal leaves from; with `alike`, their look-alikes."""
+    stuck_on = plan.nodes[follower.target]
+    if stuck_on >= planner.size:
+        stuck_on = plan.nodes[follower.target - 1]
+    if stuck_on >= planner.size:
+        return []
+    return planner.alike(stuck_on, follower.reach_threshold(plan)) if alike else [stuck_on]
+
+
+Densify = Callable[[], Planner]
+"""Builds the planner over a denser graph of the same context."""
+
+
+def run_episode(
+    domain: Domain,
+    task: Task,
+    planner: Planner,
+    inverse: InverseModel,
+    config: ExecuteConfig,
+    device: torch.device,
+    densify: Densify | None = None,
+) -> Episode:
+    limits = Limits.of(config, task, domain.spec)
+    size = planner.graph.images.shape[1]
+    context_full, start_full, goal_full = render_task(domain, task)
+    context, goal = resize(context_full, size), resize(goal_full, size)
+    follower = Follower(planner, inverse, context, device, config.lookahead, config.reach_margin)
+    labels = domain.task_labels(task.context, task.start, task.goal)
+    episode = Episode([start_full], [task.start.copy()], labels=labels, action_dim=domain.spec.action_dim)
+
+    def replan(obs: np.ndarray) -> VisualPlan:
+        started = time.perf_counter()
+        plan = planner.plan(obs, goal, avoid=episode.avoided)
+        episode.plan_seconds.append(time.perf_counter() - started)
+        episode.plans.append(plan)
+        episode.scores.append(vars(domain.plan_scores(plan.images, context, goal)))
+        follower.target = 1
+        return plan
+
+    obs = resize(start_full, size)
+    plan = replan(obs)
+    stalled, stalls, last_target = 0, 0, follower.target
+    for step in range(limits.max_steps):
+        if domain.distance(episode.states[-1], task.goal) <= limits.stop_threshold:
+            break
+        is_stalled = stalled >= limits.stall_steps
+        stalls += is_stalled
+        if step and (step % limits.replan_every == 0 or is_stalled):
+            if densify is not None and is_stalled and stalls == config.densify_after:
+                planner = follower.planner = switch_to_denser(episode, densify, step)
+            elif config.avoid_stalled and is_stalled:
+                region = stalled_region(planner, plan, follower, config.avoid_alike)
+                episode.avoided.extend(n for n in region if n not in set(episode.avoided))
+            plan, stalled = replan(obs), 0
+            last_target = follower.target
+        action = follower.act(obs, plan)
+        stalled = 0 if follower.target > last_target else stalled + 1
+        last_target = follower.target
+        episode.actions.append(action.astype(np.float32))
+        episode.states.append(domain.step(action).copy())
+        episode.observations.append(domain.render())
+        obs = resize(episode.observations[-1], size)
+    score_outcome(episode, domain, task, limits)
+    return episode
+
+
+def switch_to_denser(episode: Episode, densify: Densify, step: int) -> Planner:
+    """The denser graph's planner; nodes avoided so far are of the old graph, so none is avoided now."""
+    episode.densified_at = step
+    episode.avoided.clear()
+    return densify()

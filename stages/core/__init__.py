@@ -1,0 +1,3 @@
+"""What every stage shares: configs and presets, the stage runner, artifact specs, seeds, progress bars,
+precision.
+"""

@@ -1,0 +1,263 @@
+"""Typed configuration of every stage, with the presets `tiny`, `quick` and `paper`.
+
+The values here are shared by every domain; a domain's spec may replace some of them for itself.
+
+Each field's docstring is the help text of its command-line option (see `field_help`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    n_contexts: int = 150
+    """Environments (contexts) to collect, each with its own obstacle layout."""
+    n_trajectories: int = 50
+    """Random-action trajectories per context."""
+    trajectory_length: int = 20
+    """Actions per trajectory (each trajectory holds one more image than actions)."""
+
+
+@dataclass(frozen=True)
+class CvaeConfig:
+    image_size: int = 64
+    """Side in pixels of the images the networks see (the data is resized to it)."""
+    latent_dim: int = 4
+    """Size of the latent code z of p(o | c)."""
+    channels: tuple[int, ...] = (32, 64, 128, 256)
+    """Convolution widths, one stride-2 layer each."""
+    epochs: int = 20
+    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
+    batches_per_epoch: int = 500
+    """Updates per epoch."""
+    batch_size: int = 32
+    """Images per update."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    sigma: float = 0.1
+    """Standard deviation of the Gaussian image likelihood."""
+    kl_warmup: float = 0.3
+    """Fraction of training over which the KL weight ramps from 0 to 1."""
+    free_bits: float = 0.5
+    """Nats per latent dimension (batch mean) the KL term leaves unpenalised during the warm-up."""
+    decoder: str = "paint"
+    """`paint`: a convolutional decoder paints the agent over the context image; `object`: the context's own
+    agent (what differs from the scene's median background) is moved and turned to the pose in z, for a
+    domain whose scene stays while the agent's shape changes between contexts."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
+
+
+@dataclass(frozen=True)
+class CpcConfig:
+    image_size: int = 64
+    """Side in pixels of the images the networks see (the data is resized to it)."""
+    z_dim: int = 32
+    """Size of the embedding z in the bilinear score log f(o, o') = z'^T W z."""
+    channels: tuple[int, ...] = (32, 64, 128, 256)
+    """Convolution widths, one stride-2 layer each."""
+    epochs: int = 20
+    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
+    batches_per_epoch: int = 300
+    """Updates per epoch."""
+    contexts_per_batch: int = 8
+    """Contexts per update; the anchors of one context serve as each other's negatives."""
+    anchors_per_context: int = 16
+    """Anchor frames per context and update."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    min_k: int = 1
+    """Smallest step ahead of a positive (0 pairs a frame with itself and teaches no reachability)."""
+    max_k: int = 2
+    """Positives are the frame k steps ahead in the same trajectory, k drawn from min_k..max_k."""
+    negatives: int = 16
+    """Extra negatives per context drawn from other frames of that context."""
+    altered_negatives: int = 0
+    """Extra negatives per anchor: its positive as the domain alters it (insertion: the shape turned in
+    place by a quarter or half turn; arm: the block moved), which only a model that sees the alteration
+    tells apart (0: none)."""
+    balanced_anchors: bool = False
+    """Draw anchors equally from each kind of frame the domain tells apart (arm: block held, block lying
+    free) instead of uniformly over frames, so that a rare kind is trained on as often as a common one."""
+    hallucinated_negatives: int = 16
+    """Extra negatives per context drawn from CVAE samples for that context (0 turns them off)."""
+    samples_per_context: int = 64
+    """CVAE samples drawn once per training context to serve as negatives."""
+    init_from_cvae: bool = True
+    """Start the encoder from the trained CVAE's posterior encoder instead of random weights."""
+    plausibility_weight: float = 1.0
+    """Weight of the plausibility loss: a head on z learns to tell CVAE reconstructions of real frames
+    from CVAE prior samples, so malformed hallucinations can be left out of the graph (0 turns it off)."""
+    plausibility_samples: int = 8
+    """Reconstructions and as many prior samples per context and update for the plausibility loss."""
+    plausibility_quantile: float = 0.05
+    """A node is implausible when it scores below this quantile of held-out reconstructions of real frames."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
+
+
+@dataclass(frozen=True)
+class InverseConfig:
+    image_size: int = 64
+    """Side in pixels of the images the networks see (the data is resized to it)."""
+    channels: tuple[int, ...] = (32, 64, 128, 256)
+    """Convolution widths, one stride-2 layer each."""
+    epochs: int = 10
+    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
+    batches_per_epoch: int = 300
+    """Updates per epoch."""
+    batch_size: int = 64
+    """Transitions per update."""
+    lr: float = 3e-4
+    """Adam learning rate (a faster rate leaves the network stuck at predicting no motion)."""
+    max_k: int = 8
+    """Targets lie 1..max_k steps ahead; the label is the summed displacement, clipped to the action range."""
+    action_bins: int = 0
+    """0: regress the action (squared error). n > 1: classify each action component into n evenly spaced
+    values (cross-entropy) and act on the most likely, which picks one way where two are equally good, such
+    as a half turn either way."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
+
+
+@dataclass(frozen=True)
+class ClassifierConfig:
+    image_size: int = 64
+    """Side in pixels of the images the networks see (the data is resized to it)."""
+    z_dim: int = 32
+    """Size of the embedding z; the logit that two images are close is z'^T W z, as CPC's log f."""
+    channels: tuple[int, ...] = (32, 64, 128, 256)
+    """Convolution widths, one stride-2 layer each."""
+    epochs: int = 20
+    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
+    batches_per_epoch: int = 300
+    """Updates per epoch."""
+    batch_size: int = 128
+    """Image pairs per update, half positive and half negative."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    within: int = 2
+    """Positives are pairs of frames 1..within steps apart in the same trajectory (SPTM's h)."""
+    init_from_cvae: bool = True
+    """Start the encoder from the trained CVAE's posterior encoder, as the energy model does, instead of
+    random weights (where the store has a CVAE of the same image size and widths)."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
+
+
+@dataclass(frozen=True)
+class VideoConfig:
+    image_size: int = 64
+    """Side in pixels of the frames the predictor sees and predicts (the data is resized to it)."""
+    channels: tuple[int, ...] = (32, 64, 128, 256)
+    """Convolution widths of the encoder and decoder, one stride-2 layer each."""
+    latent_dim: int = 16
+    """Size of the latent state that each action moves."""
+    epochs: int = 20
+    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
+    batches_per_epoch: int = 300
+    """Updates per epoch."""
+    batch_size: int = 32
+    """Sequences per update."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    rollout: int = 10
+    """Frames predicted from one observed frame during training, without seeing the true ones."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
+
+
+@dataclass(frozen=True)
+class MemoryConfig:
+    memory_budget: float = 0.0
+    """GiB that the dataset's frames may take in memory at the networks' resolution (0: no limit). A dataset
+    that fits trains exactly as without a budget; a larger one trains on a window of as many contexts as fit,
+    read from its file and moved on every --rotate-every updates."""
+    rotate_every: int = 200
+    """Updates between two moves of the window of contexts in memory, each replacing a quarter of it (only
+    when the dataset's frames exceed the memory budget)."""
+
+
+NO_BUDGET = MemoryConfig()
+
+
+@dataclass(frozen=True)
+class ForesightConfig:
+    horizon: int = 15
+    """Actions per sequence that the cross-entropy method searches over."""
+    iterations: int = 3
+    """Cross-entropy method iterations per plan."""
+    samples: int = 200
+    """Action sequences drawn per iteration."""
+    elites: int = 10
+    """Best sequences the next iteration's Gaussian is fitted to."""
+    act_steps: int = 10
+    """Actions of the best sequence executed before planning again."""
+
+
+@dataclass(frozen=True)
+class HallucinateConfig:
+    n_samples: int = 300
+    """Images hallucinated from the CVAE for the new context, or frames drawn from the dataset for a domain
+    with one environment (the nodes of the graph)."""
+    oversample: float = 1.5
+    """Draw this many times n_samples and keep those the CVAE re-encodes best (1 keeps every sample)."""
+    precision: str = "auto"
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
+
+
+@dataclass(frozen=True)
+class GraphConfig:
+    weight: str = "density"
+    """Edge weight: `density` (normalised density ratio sum_s f(s, j) / f(i, j)), `energy` (1 / f) or
+    `binary` (1 for every edge the pruning threshold keeps)."""
+    reject_implausible: bool = True
+    """Leave out the hallucinations the connectivity model scores as implausible (below its floor)."""
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    prune: bool = True
+    """Drop edges whose normalised score is below the tightest threshold that still joins start and goal."""
+    prune_slack: float = 0.5
+    """The pruning threshold is this fraction of the tightest connecting threshold (1 = tightest)."""
+
+
+@dataclass(frozen=True)
+class ExecuteConfig:
+    max_steps: int = 0
+    """Steps before giving up (0: the task's value, else the domain's default)."""
+    replan_every: int = 0
+    """Replan every r steps (0: the task's value, else the domain's default)."""
+    threshold: float = 0.0
+    """Success distance to the goal (0: the task's value, else the domain's default)."""
+    reach_margin: float = 0.0
+    """Log-probability above the plan's edge threshold at which a waypoint counts as reached."""
+    lookahead: int = 0
+    """Waypoints past the current one that the controller may skip to when they look reachable."""
+    stall_steps: int = 30
+    """Replan at once when the waypoint has not advanced for this many steps."""
+    avoid_stalled: bool = True
+    """Leave a waypoint the controller stalled on out of every later plan of the episode."""
+    avoid_alike: bool = True
+    """With avoid_stalled, also leave out every node the energy model links both ways to the stalled
+    waypoint at the plan's edge threshold (its look-alikes), so that one stall clears that place."""
+    densify_after: int = 2
+    """At this many stalls in one episode the graph is too sparse where the block is: hallucinate
+    densify_factor times as many nodes and plan over the denser graph from then on (once per episode; 0
+    never)."""
+    densify_factor: float = 2.0
+    """How many times the preset's number of nodes the denser graph has."""
+
+
+@dataclass(frozen=True)
+class EvaluateConfig:
+    n_tasks: int = 20
+    """Held-out test tasks to run (the first n of the domain's test split)."""

@@ -1,0 +1,202 @@
+"""`htm collect`: random-action trajectories over many contexts of a domain."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import sys
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from artifacts.h5io import create_array, create_images, fill_rows, write_json_attr
+from artifacts.store import Store
+from stages.core import progress
+from stages.core.config import CollectConfig
+from stages.core.runner import StageOutcome, Work, Writer, run_stage
+from stages.core.seeds import context_rng
+from stages.core.specs import collect_spec
+from stages.domains import domain_spec, make_domain
+from stages.domains.base import Domain, DomainSpec
+
+
+@dataclass
+class ContextData:
+    context: np.ndarray
+    context_image: np.ndarray
+    observations: np.ndarray
+    """uint8 (trajectories, length + 1, H, W, 3)"""
+    states: np.ndarray
+    actions: np.ndarray
+
+
+def collect_context(domain: Domain, config: CollectConfig, rng: np.random.Generator) -> ContextData:
+    context = domain.sample_context(rng)
+    spec = domain.spec
+    n, length, size = config.n_trajectories, config.trajectory_length, spec.image_size
+    observations = np.empty((n, length + 1, size, size, 3), np.uint8)
+    states = np.empty((n, length + 1, spec.state_dim), np.float32)
+    actions = np.empty((n, length, spec.action_dim), np.float32)
+    for j in range(n):
+        state = domain.sample_state(context, rng)
+        domain.reset(context, state)
+        states[j, 0], observations[j, 0] = state, domain.render()
+        actions[j] = domain.sample_actions(rng, length)
+        for t in range(length):
+            states[j, t + 1] = domain.step(actions[j, t])
+            observations[j, t + 1] = domain.render()
+    domain.reset(context, states[0, 0])
+    return ContextData(context, domain.render_context(), observations, states, actions)
+
+
+def _context_file(work_dir: Path, index: int) -> Path:
+    return work_dir / f"context-{index:05d}.npz"
+
+
+def _save_context(path: Path, data: ContextData) -> None:
+    # The writer's pid in the name: a worker orphaned by a killed collect may still be saving this context.
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+    np.savez(tmp, **vars(data))
+    os.replace(tmp, path)
+
+
+def _load_member(files: list[Path], name: str, index: int) -> np.ndarray:
+    """One array of a saved context (its others stay on disk)."""
+    with np.load(files[index]) as f:
+        return f[name]
+
+
+def default_workers() -> int:
+    return os.cpu_count() or 1
+
+
+def collect(
+    store: Store,
+    domain_name: str,
+    config: CollectConfig,
+    seed: int,
+    force: bool = False,
+    workers: int | None = None,
+) -> StageOutcome:
+    """Every context's trajectories, spread over `workers` processes (default: one per core). Each context
+    draws from its own random stream, so the artifact is the same for any number of workers."""
+    spec = collect_spec(domain_name, config, seed)
+
+    def compute(work: Work) -> Writer:
+        pending = [i for i in range(config.n_contexts) if not _context_file(work.work_dir, i).exists()]
+        if len(pending) < config.n_contexts:
+            work.resumed = True
+            finished = config.n_contexts - len(pending)
+            progress.log(f"collect: resuming after {finished} of {config.n_contexts} finished contexts")
+        with progress.bar("collect", len(pending)) as advance:
+            for _ in _collect_contexts(domain_name, config, seed, work.work_dir, pending, workers):
+                advance()
+        files = [_context_file(work.work_dir, i) for i in range(config.n_contexts)]
+        metadata = domain_metadata(domain_spec(domain_name))
+        n_frames = config.n_contexts * config.n_trajectories * (config.trajectory_length + 1)
+        work.summary = {"domain": domain_name, "contexts": config.n_contexts, "frames": n_frames}
+        return lambda f: _write_dataset(f, files, metadata)
+
+    return run_stage(store, spec, compute, force=force)
+
+
+def _collect_contexts(
+    domain_name: str,
+    config: CollectConfig,
+    seed: int,
+    work_dir: Path,
+    indices: list[int],
+    workers: int | None,
+) -> Iterator[int]:
+    """Collects and saves each listed context, yielding its index when its file is written."""
+    workers = min(workers or default_workers(), len(indices))
+    if workers <= 1:
+        domain = make_domain(domain_name)
+        try:
+            for i in indices:
+                yield _save_collected(domain, i, config, seed, work_dir)
+        finally:
+            domain.close()
+        return
+    # Each worker process opens its own renderer; spawn (not fork) so none inherits an OpenGL context.
+    with ProcessPoolExecutor(
+        workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=_start_worker,
+        initargs=(domain_name, os.getpid()),
+    ) as pool:
+        futures = [pool.submit(_worker_collect, i, config, seed, work_dir) for i in indices]
+        for future in as_completed(futures):
+            yield future.result()
+
+
+_worker_domain: Domain | None = None
+
+
+def _start_worker(domain_name: str, parent: int) -> None:
+    global _worker_domain
+    _die_with(parent)
+    _worker_domain = make_domain(domain_name)
+
+
+def _die_with(parent: int) -> None:
+    """On Linux, have the kernel kill this worker when the collecting process dies, even by SIGKILL
+    (otherwise the worker would wait forever for work from a parent that is gone)."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    pr_set_pdeathsig = 1
+    ctypes.CDLL(None).prctl(pr_set_pdeathsig, signal.SIGKILL)
+    if os.getppid() != parent:
+        os._exit(1)
+
+
+def _worker_collect(index: int, config: CollectConfig, seed: int, work_dir: Path) -> int:
+    assert _worker_domain is not None
+    return _save_collected(_worker_domain, index, config, seed, work_dir)
+
+
+def _save_collected(domain: Domain, index: int, config: CollectConfig, seed: int, work_dir: Path) -> int:
+    data = collect_context(domain, config, context_rng(seed, index))
+    _save_context(_context_file(work_dir, index), data)
+    return index
+
+
+def domain_metadata(spec: DomainSpec) -> dict[str, object]:
+    return {
+        "name": spec.name,
+        "action_dim": spec.action_dim,
+        "action_bound": spec.action_bound,
+        "context_dim": spec.context_dim,
+        "state_dim": spec.state_dim,
+        "image_size": spec.image_size,
+        "success_threshold": spec.success_threshold,
+    }
+
+
+_DATASET_LAYOUT = (
+    ("observations", "observations", True),
+    ("actions", "actions", False),
+    ("states", "states", False),
+    ("contexts/images", "context_image", True),
+    ("contexts/params", "context", False),
+)
+"""(dataset name, ContextData field, whether it holds images) in the order they are written."""
+
+
+def _write_dataset(f: h5py.File, files: list[Path], metadata: dict[str, object]) -> None:
+    """Each dataset stacks one array of every saved context; it is created at its full size and filled a
+    few contexts at a time, so that no more than a chunk's worth of contexts is in memory."""
+    write_json_attr(f, "domain_metadata", metadata)
+    for name, field, images in _DATASET_LAYOUT:
+        first = _load_member(files, field, 0)
+        shape = (len(files), *first.shape)
+        dataset = create_images(f, name, shape) if images else create_array(f, name, shape, first.dtype)
+        fill_rows(dataset, partial(_load_member, files, field))

@@ -1,0 +1,3 @@
+"""Evaluation: the `evaluate` stage, episode metrics, confidence intervals, the report page, plan maps, the
+whole pipeline (`htm run`).
+"""

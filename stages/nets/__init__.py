@@ -1,0 +1,3 @@
+"""The networks: shared layers, the CVAE (painting and object decoders), the energy model, the inverse model,
+the video predictor, and how they are built and loaded.
+"""

@@ -1,0 +1,85 @@
+"""The conditional VAE p(o | c) that hallucinates images of a context."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+from torch import nn
+
+from stages.nets.layers import LOGVAR_RANGE, ContextDecoder, ConvEncoder, gaussian_kl
+
+
+class CVAE(nn.Module):
+    """p(o | c) = sum_z p(o | z, c) p(z | c), with a learned prior on the context and q(z | o, c)."""
+
+    def __init__(self, image_size: int, latent_dim: int, channels: tuple[int, ...]) -> None:
+        super().__init__()
+        self.hparams: dict[str, Any] = {
+            "image_size": image_size,
+            "latent_dim": latent_dim,
+            "channels": list(channels),
+        }
+        context_dim = 64
+        self.context_encoder = ConvEncoder(3, image_size, channels, context_dim)
+        self.posterior = ConvEncoder(6, image_size, channels, 2 * latent_dim)
+        self.prior = nn.Sequential(nn.LeakyReLU(0.2), nn.Linear(context_dim, 2 * latent_dim))
+        self.decoder = ContextDecoder(latent_dim, context_dim, image_size, channels)
+        self.latent_dim = latent_dim
+
+    def losses(
+        self, obs: torch.Tensor, context: torch.Tensor, sigma: float
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Per-image Gaussian NLL (up to a constant) and KL(q || prior) per image and latent dimension,
+        in float32 also when the networks run under autocast."""
+        h = self.context_encoder(context)
+        q_mu, q_logvar = self.posterior(torch.cat([obs, context], dim=1)).float().chunk(2, dim=1)
+        p_mu, p_logvar = self.prior(h).float().chunk(2, dim=1)
+        q_logvar, p_logvar = q_logvar.clamp(*LOGVAR_RANGE), p_logvar.clamp(*LOGVAR_RANGE)
+        z = q_mu + torch.randn_like(q_mu) * (0.5 * q_logvar).exp()
+        recon = self.decoder(z, h, context).float()
+        nll = ((recon - obs) ** 2).flatten(1).sum(1) / (2 * sigma**2)
+        return nll, gaussian_kl(q_mu, q_logvar, p_mu, p_logvar)
+
+    @torch.no_grad()
+    def sample(self, context: torch.Tensor, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
+        """n images from p(o | c) for one context image (1, 3, H, W)."""
+        h = self.context_encoder(context)
+        p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
+        p_logvar = p_logvar.clamp(*LOGVAR_RANGE)
+        noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
+        z = p_mu + noise * (0.5 * p_logvar).exp()
+        return self.decoder(z, h.expand(n, -1), context)
+
+    @torch.no_grad()
+    def reconstruct(self, images: torch.Tensor, contexts: torch.Tensor) -> torch.Tensor:
+        """decode(mean of q(z | x, c)) for images (B, 3, H, W), each with its own context image."""
+        return self._decode_posterior_mean(images, contexts, self.context_encoder(contexts))
+
+    @torch.no_grad()
+    def reencoding_error(self, images: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """Squared error of decode(mean of q(z | x, c)) against x, per image of one context (1, 3, H, W).
+
+        Images the model can explain are reproduced almost exactly; malformed samples are not.
+        """
+        n = len(images)
+        h = self.context_encoder(context).expand(n, -1)
+        recon = self._decode_posterior_mean(images, context, h).float()
+        return ((recon - images) ** 2).flatten(1).sum(1)
+
+    def _decode_posterior_mean(
+        self, images: torch.Tensor, contexts: torch.Tensor, h: torch.Tensor
+    ) -> torch.Tensor:
+        """`contexts`: one per image (B, 3, H, W), or one shared by all of them (1, 3, H, W)."""
+        per_image = contexts.expand(len(images), -1, -1, -1)
+        q_mu, _ = self.posterior(torch.cat([images, per_image], dim=1)).chunk(2, dim=1)
+        return self.decoder(q_mu, h, contexts)
+
+    @torch.no_grad()
+    def sample_batch(self, contexts: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+        """One image from p(o | c) per context image (B, 3, H, W)."""
+        h = self.context_encoder(contexts)
+        p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
+        p_logvar = p_logvar.clamp(*LOGVAR_RANGE)
+        noise = torch.randn(p_mu.shape, generator=generator, device=contexts.device)
+        return self.decoder(p_mu + noise * (0.5 * p_logvar).exp(), h, contexts)

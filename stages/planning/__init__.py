@@ -1,0 +1,3 @@
+"""The planner: hallucinated or dataset-frame nodes, the graph and its edge weights, graph search, the `plan`
+stage, CEM, the context's out-of-distribution score.
+"""

@@ -1,0 +1,114 @@
+"""A built graph in memory and the planner that adds start and goal to it and searches it."""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from dataclasses import dataclass
+
+import h5py
+import numpy as np
+import torch
+from scipy.special import logsumexp
+
+from artifacts.store import ArtifactInfo
+from stages.core.config import PlanConfig
+from stages.nets.connectivity import Connectivity
+from stages.nets.load import load_connectivity
+from stages.planning.build_graph import embed, read_nodes
+from stages.planning.search import normalised_log_scores, shortest_path
+
+
+@dataclass
+class Graph:
+    """A built graph in memory: hallucinated node images, their embeddings and pairwise log scores."""
+
+    images: np.ndarray
+    context: np.ndarray
+    embeddings: torch.Tensor
+    log_scores: np.ndarray
+
+    @classmethod
+    def load(cls, graph_info: ArtifactInfo, nodes_info: ArtifactInfo, device: torch.device) -> Graph:
+        images, context = read_nodes(nodes_info)
+        with h5py.File(graph_info.path, "r") as f:
+            z = torch.from_numpy(f["embeddings"][()]).to(device)
+            log_scores = f["log_scores"][()]
+            kept = f["kept"][()]
+        return cls(images[kept], context, z, log_scores)
+
+
+@dataclass(frozen=True)
+class VisualPlan:
+    images: np.ndarray
+    """uint8 (T, h, w, 3): start, waypoints, goal."""
+    nodes: list[int]
+    """Indices into the graph's nodes; len(graph) is the start and len(graph) + 1 the goal."""
+    embeddings: torch.Tensor
+    threshold: float
+    cost: float
+
+
+class Planner:
+    """Adds start and goal to a graph and searches it; also scores how an observation relates to the plan."""
+
+    def __init__(
+        self, graph: Graph, model: Connectivity, weight: str, config: PlanConfig, device: torch.device
+    ):
+        self.graph, self.model, self.weight, self.config, self.device = graph, model, weight, config, device
+        self._log_p: np.ndarray | None = None
+
+    @property
+    def size(self) -> int:
+        return len(self.graph.images)
+
+    def alike(self, node: int, threshold: float) -> list[int]:
+        """`node` and every graph node linked to it both ways with log p >= threshold."""
+        if self._log_p is None:
+            self._log_p = normalised_log_scores(self.graph.log_scores)
+        linked = (self._log_p[node] >= threshold) & (self._log_p[:, node] >= threshold)
+        linked[node] = True
+        return [int(i) for i in np.nonzero(linked)[0]]
+
+    def embed(self, images: np.ndarray) -> torch.Tensor:
+        return embed(self.model, images, self.graph.context, self.device)
+
+    @torch.no_grad()
+    def plan(self, start: np.ndarray, goal: np.ndarray, avoid: Collection[int] = ()) -> VisualPlan:
+        """The shortest path from start to goal, never through the graph nodes in `avoid`."""
+        extra = self.embed(np.stack([start, goal]))
+        z = torch.cat([self.graph.embeddings, extra])
+        n = self.size
+        log_scores = np.empty((n + 2, n + 2), np.float64)
+        log_scores[:n, :n] = self.graph.log_scores
+        log_scores[n:, :] = self.model.log_scores(extra, z).cpu().numpy()
+        log_scores[:n, n:] = self.model.log_scores(self.graph.embeddings, extra).cpu().numpy()
+        usable = np.setdiff1d(np.arange(n + 2), np.fromiter(avoid, np.int64, len(avoid)))
+        if len(usable) < n + 2:
+            log_scores = log_scores[np.ix_(usable, usable)]
+        m = len(usable)
+        path = shortest_path(
+            log_scores, m - 2, m - 1, self.weight, self.config.prune, self.config.prune_slack
+        )
+        nodes = [int(usable[i]) for i in path.nodes]
+        all_images = np.concatenate([self.graph.images, start[None], goal[None]])
+        return VisualPlan(all_images[nodes], nodes, z[nodes], path.threshold, path.cost)
+
+    @torch.no_grad()
+    def log_p_to_plan(self, z_obs: torch.Tensor, plan: VisualPlan) -> np.ndarray:
+        """log p(o -> plan[m]) for every plan image, normalised over the graph's nodes and the plan."""
+        to_nodes = self.model.log_scores(z_obs[None], self.graph.embeddings)[0]
+        to_plan = self.model.log_scores(z_obs[None], plan.embeddings)[0]
+        row = torch.cat([to_nodes, to_plan[-1:]]).double().cpu().numpy()
+        return to_plan.double().cpu().numpy() - float(logsumexp(row))
+
+
+def make_planner(
+    nodes: ArtifactInfo,
+    graph: ArtifactInfo,
+    connectivity_info: ArtifactInfo,
+    config: PlanConfig,
+    device: torch.device,
+) -> Planner:
+    model = load_connectivity(connectivity_info, device)
+    weight = graph.params["weight"]
+    return Planner(Graph.load(graph, nodes, device), model, weight, config, device)

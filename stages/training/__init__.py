@@ -1,0 +1,3 @@
+"""Training: the shared loop with checkpoints, and one stage per network (`train-cvae`, `train-cpc`, `train-
+inverse`, `train-classifier`, `train-video`).
+"""

@@ -1,0 +1,96 @@
+"""`htm train-cvae`: the conditional VAE p(o | c) that hallucinates observations of a context."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from artifacts.errors import HtmError
+from artifacts.store import ArtifactInfo, Store
+from stages.core.config import NO_BUDGET, CvaeConfig, MemoryConfig
+from stages.core.precision import prepare, resolved
+from stages.core.runner import StageOutcome, Work, Writer, run_stage
+from stages.core.specs import cvae_spec
+from stages.data.datasets import Frames, float_images, load_frames
+from stages.data.window import plan_window
+from stages.nets.cvae import CVAE
+from stages.nets.factory import DECODERS, make_cvae
+from stages.nets.object_cvae import BACKGROUND_FRAMES, ObjectCVAE
+from stages.training.loop import model_writer, train_stage
+
+
+def cvae_step(
+    model: CVAE, frames: Frames, config: CvaeConfig, device: torch.device
+) -> Callable[[np.random.Generator, float], torch.Tensor]:
+    """One update's loss: Gaussian NLL plus KL; during `kl_warmup` the KL weight ramps up from 0 and
+    `free_bits` per dimension go unpenalised, so the decoder learns to use z before the prior pulls on it."""
+
+    def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
+        c, j, t, _ = frames.sample_index(rng, config.batch_size, max_ahead=1)
+        obs = float_images(frames.observations[c, j, t], device)
+        context = float_images(frames.contexts[c], device)
+        nll, kl = model.losses(obs, context, config.sigma)
+        warming = fraction < config.kl_warmup
+        beta = fraction / config.kl_warmup if warming else 1.0
+        free = config.free_bits if warming else 0.0
+        return nll.mean() + beta * kl.mean(0).clamp(min=free).sum()
+
+    return step
+
+
+@torch.no_grad()
+def held_out_metrics(
+    model: CVAE, frames: Frames, config: CvaeConfig, device: torch.device
+) -> dict[str, float]:
+    rng = np.random.default_rng(12345)
+    c, j, t, _ = frames.sample_index(rng, 256, max_ahead=1)
+    obs, context = (
+        float_images(frames.observations[c, j, t], device),
+        float_images(frames.contexts[c], device),
+    )
+    nll, kl = model.losses(obs, context, config.sigma)
+    mse = float(nll.mean()) * 2 * config.sigma**2 / obs[0].numel()
+    return {"recon_mse": round(mse, 6), "kl": round(float(kl.sum(1).mean()), 4)}
+
+
+def background_sample(frames: Frames, device: torch.device) -> torch.Tensor:
+    """Up to BACKGROUND_FRAMES training context images, the same ones for a given dataset."""
+    n = len(frames.contexts)
+    chosen = np.random.default_rng(0).choice(n, size=min(n, BACKGROUND_FRAMES), replace=False)
+    return float_images(frames.contexts[np.sort(chosen)], device)
+
+
+def train_cvae(
+    store: Store,
+    dataset: ArtifactInfo,
+    config: CvaeConfig,
+    seed: int,
+    device: torch.device,
+    force: bool = False,
+    memory: MemoryConfig = NO_BUDGET,
+) -> StageOutcome:
+    if config.decoder not in DECODERS:
+        raise HtmError(f"unknown --decoder {config.decoder!r}; choose one of {', '.join(DECODERS)}")
+    config = resolved(config, device.type)
+    window = plan_window(dataset, config.image_size, memory)
+    spec = cvae_spec(dataset, config, seed, window)
+
+    def compute(work: Work) -> Writer:
+        frames = load_frames(dataset, config.image_size, window)
+        torch.manual_seed(seed)
+        model = make_cvae(config.image_size, config.latent_dim, config.channels, config.decoder).to(device)
+        if isinstance(model, ObjectCVAE):
+            model.set_background(background_sample(frames, device))
+        prepare(model, config.precision)
+        step = cvae_step(model, frames, config, device)
+        result = train_stage(model, step, config, seed, work, "train-cvae", frames.at_update)
+        work.summary = {
+            **held_out_metrics(model, frames, config, device),
+            "resumed_from_epoch": result.resumed_from_epoch,
+        }
+
+        return model_writer(model, result)
+
+    return run_stage(store, spec, compute, force=force)

@@ -1,0 +1,115 @@
+"""The arm domain through the command line on the tiny preset: no CVAE, graphs over dataset frames."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from tests.htmcli.test_cli import assert_one_line_error, htm
+
+
+@pytest.fixture(scope="module")
+def arm_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    store = tmp_path_factory.mktemp("arm") / "store"
+    result = htm("run", "--domain", "arm", "--preset", "tiny", "--json", store=store)
+    assert result.returncode == 0, result.stderr
+    return store, json.loads(result.stdout)
+
+
+def test_tiny_run_skips_the_cvae_and_evaluates_two_tasks(arm_run: tuple[Path, dict]) -> None:
+    store, payload = arm_run
+    assert set(payload["stages"]) == {"collect", "train-cpc", "train-inverse", "evaluate"}
+    assert not (store / "cvae").exists()
+    assert payload["tasks"] == 2 and payload["start_held_tasks"] == 1
+    assert 0.0 <= payload["success_rate"] <= 1.0 and 0.0 <= payload["feasibility"] <= 1.0
+    assert payload["stages"]["collect"]["frames"] == 12 * 11
+    with h5py.File(payload["artifact"], "r") as f:
+        plan = f["task-000/plan"][()]
+        assert plan.ndim == 4 and plan.shape[-1] == 3 and len(plan) >= 2
+        assert list(f["results/start_held"][()]) == [False, True]
+    again = json.loads(htm("run", "--domain", "arm", "--preset", "tiny", "--json", store=store).stdout)
+    assert again["cached"] and again["artifact"] == payload["artifact"]
+
+
+def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Path) -> None:
+    store, payload = arm_run
+    dataset = payload["stages"]["collect"]["id"]
+    task = tmp_path / "task"
+    made = htm("task", "--domain", "arm", "--split", "test", "--index", "0", "--out", str(task), "--json")
+    assert made.returncode == 0, made.stderr
+    spec = json.loads((task / "task.json").read_text())
+    assert spec["domain"] == "arm" and spec["context"] == {} and set(spec["start"]) == {"hand_xy", "block_xy"}
+    assert json.loads(made.stdout)["start_held"] is False
+
+    built = htm("build-graph", "--frames", dataset, "--count", "30", "--seed", "1", "--json", store=store)
+    assert built.returncode == 0, built.stderr
+    graph = json.loads(built.stdout)
+    assert graph["kind"] == "graph" and graph["nodes"] == 30
+    with h5py.File(graph["artifact"], "r") as f:
+        assert f["weights"].shape == (30, 30)
+    other = json.loads(
+        htm("build-graph", "--frames", dataset, "--count", "30", "--seed", "2", "--json", store=store).stdout
+    )
+    assert other["id"] != graph["id"]
+
+    images = ["--start", str(task / "start.png"), "--goal", str(task / "goal.png")]
+    planned = htm("plan", "--frames", dataset, *images, "--preset", "tiny", "--json", store=store)
+    assert planned.returncode == 0, planned.stderr
+    plan = json.loads(planned.stdout)
+    with h5py.File(plan["artifact"], "r") as f:
+        nodes = f["nodes"][()]
+        assert nodes[0] == 40 and nodes[-1] == 41, "start and goal follow the 40 frame nodes"
+
+    executed = htm("execute", "--task", str(task / "task.json"), "--preset", "tiny", "--json", store=store)
+    assert executed.returncode == 0, executed.stderr
+    result = json.loads(executed.stdout)
+    assert isinstance(result["success"], bool) and result["final_distance"] >= 0
+    assert result["start_held"] is False and np.isfinite(result["feasibility"])
+    assert Path(result["video"]).stat().st_size > 0
+
+
+def test_planning_without_context_or_frames_and_both_sources_are_one_line_errors(
+    arm_run: tuple[Path, dict], tmp_path: Path
+) -> None:
+    store, payload = arm_run
+    image = str(tmp_path / "x.png")
+    no_source = htm("plan", "--start", image, "--goal", image, store=store)
+    assert_one_line_error(no_source, "--context is needed")
+    dataset = payload["stages"]["collect"]["id"]
+    both = htm("build-graph", "--frames", dataset, "--nodes", "nodes-000000000000", store=store)
+    assert_one_line_error(both, "either --nodes or --frames")
+    too_many = htm("build-graph", "--frames", dataset, "--count", "100000", store=store)
+    assert_one_line_error(too_many, "--count must lie between 2 and the dataset's 132 frames")
+
+
+def test_the_test_split_has_fourteen_tasks_across_the_wall_half_starting_free() -> None:
+    from stages.data.tasks import held_out_tasks
+    from stages.domains import make_domain
+    from stages.domains.arm.domain import is_held
+
+    tasks = held_out_tasks("arm", 14)
+    arm = make_domain("arm")
+    assert all(arm.is_blocked(t.context, t.start, t.goal) for t in tasks)  # type: ignore[attr-defined]
+    assert sum(not is_held(t.start) for t in tasks) == 7 and all(is_held(t.goal) for t in tasks)
+    arm.close()
+
+
+@pytest.mark.parametrize(
+    ("start", "fragment"),
+    [
+        ({"hand_xy": [0.0, 0.6], "block_xy": [0.2, 0.4]}, "too close to the wall"),
+        ({"hand_xy": [0.2, 0.4], "block_xy": [-0.1, 0.61]}, "overlaps the wall"),
+        ({"hand_xy": [0.2, 0.4]}, "missing key 'block_xy'"),
+        ({"hand_xy": [0.9, 0.4], "block_xy": [0.2, 0.4]}, "outside the reachable area"),
+    ],
+)
+def test_bad_arm_task_files_are_one_line_errors(tmp_path: Path, start: dict, fragment: str) -> None:
+    goal = {"hand_xy": [0, 0.8], "block_xy": [0, 0.8]}
+    task = {"domain": "arm", "context": {}, "start": start, "goal": goal}
+    path = tmp_path / "task.json"
+    path.write_text(json.dumps(task))
+    assert_one_line_error(htm("execute", "--task", str(path), store=tmp_path / "store"), fragment)

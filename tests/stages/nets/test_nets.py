@@ -1,0 +1,56 @@
+import torch
+
+from stages.core.precision import autocast, prepare
+from stages.nets.cvae import CVAE
+from stages.nets.factory import build
+from stages.nets.inverse import InverseModel
+
+
+def decode(cvae: CVAE, z: torch.Tensor, context: torch.Tensor, shared: bool) -> torch.Tensor:
+    h = cvae.context_encoder(context).expand(len(z), -1)
+    contexts = context if shared else context.expand(len(z), -1, -1, -1).contiguous()
+    return cvae.decoder(z, h, contexts)
+
+
+def test_a_shared_context_decodes_exactly_as_one_context_per_sample_in_float32() -> None:
+    torch.manual_seed(0)
+    cvae = CVAE(32, 4, (8, 16, 32)).eval()
+    z, context = torch.randn(12, 4), torch.rand(1, 3, 32, 32)
+    with torch.no_grad():
+        assert torch.equal(decode(cvae, z, context, True), decode(cvae, z, context, False))
+
+
+def test_a_shared_context_in_bfloat16_stays_close_to_one_context_per_sample() -> None:
+    torch.manual_seed(0)
+    cvae = prepare(CVAE(32, 4, (8, 16, 32)).eval(), "bf16")
+    z, context = torch.randn(12, 4), torch.rand(1, 3, 32, 32)
+    with torch.no_grad(), autocast("bf16", torch.device("cpu")):
+        shared = decode(cvae, z, context, True).float()
+        per_sample = decode(cvae, z, context, False).float()
+    assert shared.shape == per_sample.shape == (12, 3, 32, 32)
+    assert (shared - per_sample).abs().max() < 0.02
+
+
+def test_a_binned_inverse_model_acts_on_its_most_likely_value_of_each_component() -> None:
+    torch.manual_seed(0)
+    model = InverseModel(8, (4,), 2, 0.05, bins=5).eval()
+    images = torch.rand(3, 3, 8, 8)
+    with torch.no_grad():
+        logits = model.logits(images, images, images)
+        actions = model(images, images, images)
+    assert logits.shape == (3, 2, 5)
+    assert torch.equal(actions, torch.linspace(-0.05, 0.05, 5)[logits.argmax(-1)])
+    labels = torch.tensor([[-0.05, -0.031], [0.0, 0.02], [0.05, 0.07]])
+    assert model.bin_of(labels).tolist() == [[0, 1], [2, 3], [4, 4]]
+
+
+def test_a_binned_inverse_model_is_rebuilt_from_its_hyperparameters_and_an_unbinned_one_as_before() -> None:
+    binned = build("inverse", InverseModel(8, (4,), 4, 0.05, bins=7).hparams)
+    assert isinstance(binned, InverseModel) and binned.bins == 7
+    plain = InverseModel(8, (4,), 4, 0.05)
+    assert "bins" not in plain.hparams and "values" not in plain.state_dict()
+    rebuilt = build("inverse", plain.hparams)
+    rebuilt.load_state_dict(plain.state_dict())
+    images = torch.rand(2, 3, 8, 8)
+    with torch.no_grad():
+        assert torch.equal(rebuilt(images, images, images), plain(images, images, images))

@@ -1,0 +1,50 @@
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from artifacts.errors import HtmError
+from artifacts.store import ArtifactInfo
+from stages.core.config import ClassifierConfig
+from stages.data.datasets import Frames
+from stages.training.train_classifier import classifier_pairs, initial_encoder
+
+
+def frames(contexts: int = 3, trajectories: int = 4, length: int = 10) -> Frames:
+    observations = torch.zeros((contexts, trajectories, length + 1, 3, 4, 4), dtype=torch.uint8)
+    return Frames(observations, torch.zeros((contexts, 3, 4, 4), dtype=torch.uint8), torch.zeros(1), {})
+
+
+def test_positives_are_a_few_steps_ahead_in_one_trajectory_and_negatives_other_trajectories() -> None:
+    pairs = classifier_pairs(frames(), np.random.default_rng(0), 2000, within=3)
+    (j1, t1), (j2, t2) = pairs.first, pairs.second
+    positive = pairs.label == 1
+    assert positive.sum() == 1000 and (~positive).sum() == 1000
+    assert np.all(j1[positive] == j2[positive])
+    gap = t2[positive] - t1[positive]
+    assert gap.min() == 1 and gap.max() == 3
+    assert np.all(j1[~positive] != j2[~positive])
+    assert np.all((t1 >= 0) & (t2 >= 0) & (t1 <= 10) & (t2 <= 10))
+    assert set(np.unique(pairs.context)) == {0, 1, 2}
+
+
+def test_pairs_need_two_trajectories_per_context() -> None:
+    with pytest.raises(HtmError, match="at least 2 trajectories"):
+        classifier_pairs(frames(trajectories=1), np.random.default_rng(0), 8, within=2)
+
+
+def cvae_with(image_size: int, channels: tuple[int, ...]) -> ArtifactInfo:
+    params = {"image_size": image_size, "channels": list(channels)}
+    return ArtifactInfo(Path("cvae-0.h5"), "cvae", "cvae-0", "0", "train-cvae", params, {}, "", 0.0, "1.1")
+
+
+def test_the_encoder_starts_from_a_cvae_only_of_the_same_size_and_widths() -> None:
+    config = ClassifierConfig(image_size=32, channels=(8, 16))
+    fitting = cvae_with(32, (8, 16))
+    assert initial_encoder(fitting, config) is fitting
+    assert initial_encoder(cvae_with(64, (8, 16)), config) is None
+    assert initial_encoder(cvae_with(32, (8, 16, 32)), config) is None
+    assert initial_encoder(fitting, dataclasses.replace(config, init_from_cvae=False)) is None
+    assert initial_encoder(None, config) is None
