@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from stages.core.config import ExecuteConfig
-from stages.data.tasks import Task
+from stages.data.tasks import Task, render_task
 from stages.domains.base import SCORE_NAMES, Domain, DomainSpec, TaskLabels
 from stages.planning.planner import VisualPlan
 
@@ -99,3 +99,21 @@ def score_outcome(episode: Episode, domain: Domain, task: Task, limits: Limits) 
     episode.success = episode.closest_distance <= limits.threshold
     if limits.tight_threshold is not None:
         episode.success_tight = episode.closest_distance <= limits.tight_threshold
+
+
+@dataclass(frozen=True)
+class TaskImages:
+    """A task's images at the domain's render size."""
+
+    context: np.ndarray
+    start: np.ndarray
+    goal: np.ndarray
+
+
+def begin_episode(domain: Domain, task: Task) -> tuple[Episode, TaskImages]:
+    """The simulator reset to the task's start, the episode's record holding that first frame and state,
+    and the task's images."""
+    context, start, goal = render_task(domain, task)
+    labels = domain.task_labels(task.context, task.start, task.goal)
+    episode = Episode([start], [task.start.copy()], labels=labels, action_dim=domain.spec.action_dim)
+    return episode, TaskImages(context, start, goal)

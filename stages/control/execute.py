@@ -14,12 +14,12 @@ from artifacts.h5io import write_array, write_images, write_json_attr
 from artifacts.store import ArtifactInfo, Store
 from stages.control.episode import Episode
 from stages.control.follower import Densify, run_episode
-from stages.core import progress
+from stages.control.loop import run_each
 from stages.core.runner import StageOutcome, Work, Writer, run_stage
 from stages.core.specs import Models, PlanningSettings, execute_spec
 from stages.data.images import display_size, save_png, save_video, strip
 from stages.data.tasks import Task, render_task, tasks_digest
-from stages.domains import domain_spec, make_domain
+from stages.domains import domain_spec
 from stages.domains.base import Domain
 from stages.evaluation.metrics import aggregate
 from stages.nets.load import load_inverse
@@ -34,24 +34,19 @@ def run_tasks(
     if models.inverse is None:
         raise HtmError("executing a plan needs an inverse model; pass --inverse")
     inverse = load_inverse(models.inverse, device)
-    episodes = []
-    domains: dict[str, Domain] = {}
-    with progress.bar("execute", len(tasks)) as advance:
-        for task in tasks:
-            domain = domains.setdefault(task.domain, make_domain(task.domain))
-            context_image, _, _ = render_task(domain, task)
-            started = time.perf_counter()
-            nodes, graph = graph_for_task(store, models, context_image, settings, device)
-            planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
-            prepare_seconds = time.perf_counter() - started
-            densify = denser_planner(store, models, context_image, settings, device)
-            episode = run_episode(domain, task, planner, inverse, settings.execute, device, densify)
-            episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images
-            episodes.append(episode)
-            advance(success=f"{sum(e.success for e in episodes)}/{len(episodes)}")
-    for domain in domains.values():
-        domain.close()
-    return episodes
+
+    def run_one(domain: Domain, task: Task) -> Episode:
+        context_image, _, _ = render_task(domain, task)
+        started = time.perf_counter()
+        nodes, graph = graph_for_task(store, models, context_image, settings, device)
+        planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
+        prepare_seconds = time.perf_counter() - started
+        densify = denser_planner(store, models, context_image, settings, device)
+        episode = run_episode(domain, task, planner, inverse, settings.execute, device, densify)
+        episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images
+        return episode
+
+    return run_each(tasks, "execute", run_one)
 
 
 def denser_planner(

@@ -8,10 +8,10 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from stages.control.episode import Episode, Limits, score_outcome
+from stages.control.episode import Episode, Limits, begin_episode, score_outcome
 from stages.core.config import ExecuteConfig
 from stages.data.images import resize
-from stages.data.tasks import Task, render_task
+from stages.data.tasks import Task
 from stages.domains.base import Domain
 from stages.nets.inverse import InverseModel
 from stages.nets.layers import to_tensor
@@ -86,11 +86,9 @@ def run_episode(
 ) -> Episode:
     limits = Limits.of(config, task, domain.spec)
     size = planner.graph.images.shape[1]
-    context_full, start_full, goal_full = render_task(domain, task)
-    context, goal = resize(context_full, size), resize(goal_full, size)
+    episode, images = begin_episode(domain, task)
+    context, goal = resize(images.context, size), resize(images.goal, size)
     follower = Follower(planner, inverse, context, device, config.lookahead, config.reach_margin)
-    labels = domain.task_labels(task.context, task.start, task.goal)
-    episode = Episode([start_full], [task.start.copy()], labels=labels, action_dim=domain.spec.action_dim)
 
     def replan(obs: np.ndarray) -> VisualPlan:
         started = time.perf_counter()
@@ -101,7 +99,7 @@ def run_episode(
         follower.target = 1
         return plan
 
-    obs = resize(start_full, size)
+    obs = resize(images.start, size)
     plan = replan(obs)
     stalled, stalls, last_target = 0, 0, follower.target
     for step in range(limits.max_steps):

@@ -18,6 +18,7 @@ from stages.core.seeds import context_rng, stress_task_rng, test_task_rng, train
 from stages.data.images import save_png
 from stages.domains import make_domain, stress_split
 from stages.domains.base import Domain
+from stages.domains.pool import DomainPool
 
 SPLITS = ("test", "train", "stress")
 
@@ -195,11 +196,8 @@ def write_task_dir(out: Path, task: Task, domain: Domain) -> Path:
 
 def tasks_to_json(tasks: list[Task]) -> list[dict[str, Any]]:
     """The task-file form of every task, building each domain once."""
-    domains = {name: make_domain(name) for name in {t.domain for t in tasks}}
-    data = [t.to_json(domains[t.domain]) for t in tasks]
-    for domain in domains.values():
-        domain.close()
-    return data
+    with DomainPool() as pool:
+        return [t.to_json(pool.get(t.domain)) for t in tasks]
 
 
 def tasks_digest(tasks: list[Task]) -> str:

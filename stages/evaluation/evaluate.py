@@ -20,7 +20,7 @@ from stages.core.runner import StageOutcome, Work, Writer, run_stage
 from stages.core.specs import Models, PlanningSettings, evaluate_spec
 from stages.data.images import save_gif, save_png, wrapped_strip
 from stages.data.tasks import Task, render_task, tasks_digest, tasks_to_json
-from stages.domains import make_domain
+from stages.domains.pool import DomainPool
 from stages.evaluation.intervals import method_summary
 from stages.evaluation.metrics import aggregate, per_stratum
 from stages.evaluation.plan_map import agent_points, draw_plan_map
@@ -154,10 +154,8 @@ def method_media(info: ArtifactInfo, method: str, index: int) -> MediaPaths:
 
 def write_comparison_media(info: ArtifactInfo, tasks: list[Task], runs: dict[str, list[Episode]]) -> None:
     """Per method and task: an execution GIF, the first plan as a wrapped strip, and the plan map."""
-    domains = {name: make_domain(name) for name in {t.domain for t in tasks}}
-    contexts = [render_task(domains[t.domain], t)[0] for t in tasks]
-    for domain in domains.values():
-        domain.close()
+    with DomainPool() as pool:
+        contexts = [render_task(pool.get(t.domain), t)[0] for t in tasks]
     for method, episodes in runs.items():
         for i, episode in enumerate(episodes):
             paths = method_media(info, method, i)

@@ -9,11 +9,10 @@ import numpy as np
 import torch
 
 from artifacts.errors import HtmError
-from stages.control.episode import Episode, Limits, score_outcome
-from stages.core import progress
+from stages.control.episode import Episode, Limits, begin_episode, score_outcome
+from stages.control.loop import run_each
 from stages.data.images import resize
-from stages.data.tasks import Task, render_task
-from stages.domains import make_domain
+from stages.data.tasks import Task
 from stages.domains.base import Domain
 from stages.methods.base import MethodContext
 from stages.nets.inverse import InverseModel
@@ -31,12 +30,10 @@ def goal_only_plan(start: np.ndarray, goal: np.ndarray) -> VisualPlan:
 def drive_to_goal(domain: Domain, task: Task, inverse: InverseModel, limits: Limits) -> Episode:
     size = inverse.hparams["image_size"]
     device = next(inverse.parameters()).device
-    context_full, start_full, goal_full = render_task(domain, task)
-    context = to_tensor(resize(context_full, size)[None], device)
-    goal = to_tensor(resize(goal_full, size)[None], device)
-    labels = domain.task_labels(task.context, task.start, task.goal)
-    episode = Episode([start_full], [task.start.copy()], labels=labels, action_dim=domain.spec.action_dim)
-    episode.plans.append(goal_only_plan(resize(start_full, size), resize(goal_full, size)))
+    episode, images = begin_episode(domain, task)
+    context = to_tensor(resize(images.context, size)[None], device)
+    goal = to_tensor(resize(images.goal, size)[None], device)
+    episode.plans.append(goal_only_plan(resize(images.start, size), resize(images.goal, size)))
     for _ in range(limits.max_steps):
         if domain.distance(episode.states[-1], task.goal) <= limits.stop_threshold:
             break
@@ -65,17 +62,13 @@ class InverseOnly:
         if context.models.inverse is None:
             raise HtmError("the inverse method needs an inverse model; train one with `htm train-inverse`")
         inverse = load_inverse(context.models.inverse, context.device)
-        episodes: list[Episode] = []
-        domains: dict[str, Domain] = {}
-        with progress.bar("inverse", len(tasks)) as advance:
-            for task in tasks:
-                domain = domains.setdefault(task.domain, make_domain(task.domain))
-                limits = Limits.of(context.settings.execute, task, domain.spec)
-                episodes.append(drive_to_goal(domain, task, inverse, limits))
-                advance(success=f"{sum(e.success for e in episodes)}/{len(episodes)}")
-        for domain in domains.values():
-            domain.close()
-        return episodes
+
+        def run_one(domain: Domain, task: Task) -> Episode:
+            return drive_to_goal(
+                domain, task, inverse, Limits.of(context.settings.execute, task, domain.spec)
+            )
+
+        return run_each(tasks, "inverse", run_one)
 
 
 METHODS = [InverseOnly()]

@@ -14,13 +14,12 @@ from typing import Any
 import numpy as np
 import torch
 
-from stages.control.episode import Episode, Limits, score_outcome
-from stages.core import progress
+from stages.control.episode import Episode, Limits, begin_episode, score_outcome
+from stages.control.loop import run_each
 from stages.core.config import ForesightConfig
 from stages.core.presets import preset_config
 from stages.data.images import resize
-from stages.data.tasks import Task, render_task
-from stages.domains import make_domain
+from stages.data.tasks import Task
 from stages.domains.base import Domain
 from stages.domains.segmentation import COLOUR_MARGIN
 from stages.methods.base import MethodContext
@@ -111,11 +110,9 @@ def foresight_episode(
 ) -> Episode:
     size = model.hparams["image_size"]
     device = next(model.parameters()).device
-    context_full, start_full, goal_full = render_task(domain, task)
-    context_small, goal_small = resize(context_full, size), resize(goal_full, size)
+    episode, images = begin_episode(domain, task)
+    context_small, goal_small = resize(images.context, size), resize(images.goal, size)
     context, goal = to_tensor(context_small[None], device), to_tensor(goal_small[None], device)
-    labels = domain.task_labels(task.context, task.start, task.goal)
-    episode = Episode([start_full], [task.start.copy()], labels=labels, action_dim=domain.spec.action_dim)
 
     def reached() -> bool:
         return domain.distance(episode.states[-1], task.goal) <= limits.stop_threshold
@@ -159,19 +156,12 @@ class VisualForesight:
         model = load_model(context.models.video, context.device)
         assert isinstance(model, VideoPredictor)
         rng = np.random.default_rng(context.settings.seed)
-        episodes: list[Episode] = []
-        domains: dict[str, Domain] = {}
-        with progress.bar(self.name, len(tasks)) as advance:
-            for task in tasks:
-                domain = domains.setdefault(task.domain, make_domain(task.domain))
-                limits = Limits.of(context.settings.execute, task, domain.spec)
-                episodes.append(
-                    foresight_episode(domain, task, model, COSTS[self.cost], self.config, limits, rng)
-                )
-                advance(success=f"{sum(e.success for e in episodes)}/{len(episodes)}")
-        for domain in domains.values():
-            domain.close()
-        return episodes
+
+        def run_one(domain: Domain, task: Task) -> Episode:
+            limits = Limits.of(context.settings.execute, task, domain.spec)
+            return foresight_episode(domain, task, model, COSTS[self.cost], self.config, limits, rng)
+
+        return run_each(tasks, self.name, run_one)
 
 
 METHODS = [
