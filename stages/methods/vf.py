@@ -110,8 +110,8 @@ def foresight_episode(
 ) -> Episode:
     size = model.hparams["image_size"]
     device = next(model.parameters()).device
-    episode, images = begin_episode(domain, task)
-    context_small, goal_small = resize(images.context, size), resize(images.goal, size)
+    episode, task_images = begin_episode(domain, task)
+    context_small, goal_small = resize(task_images.context, size), resize(task_images.goal, size)
     context, goal = to_tensor(context_small[None], device), to_tensor(goal_small[None], device)
 
     def reached() -> bool:
