@@ -17,14 +17,13 @@ from torch.nn import functional as F
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.core.config import NO_BUDGET, ClassifierConfig, MemoryConfig
-from stages.core.precision import prepare, resolved
-from stages.core.runner import StageOutcome, Work, Writer, run_stage
+from stages.core.runner import StageOutcome, StageSpec
 from stages.core.specs import classifier_spec
-from stages.data.datasets import Frames, float_images, load_frames
-from stages.data.window import plan_window
+from stages.data.datasets import Frames, float_images
+from stages.data.window import Window
 from stages.nets.connectivity import Connectivity
 from stages.nets.load import load_cvae
-from stages.training.loop import model_writer, train_stage
+from stages.training.network_stage import NetworkRecipe, train_network
 
 
 @dataclass(frozen=True)
@@ -95,6 +94,27 @@ def initial_encoder(cvae_info: ArtifactInfo | None, config: ClassifierConfig) ->
     return cvae_info if fits and tuple(cvae_info.params["channels"]) == config.channels else None
 
 
+def classifier_recipe(cvae_info: ArtifactInfo | None) -> NetworkRecipe[Connectivity]:
+    """The classifier's stage, its encoder started from `cvae_info` where that fits the config."""
+
+    def spec(dataset: ArtifactInfo, config: ClassifierConfig, seed: int, window: Window | None) -> StageSpec:
+        return classifier_spec(dataset, initial_encoder(cvae_info, config), config, seed, window)
+
+    def build(config: ClassifierConfig, frames: Frames, device: torch.device) -> Connectivity:
+        model = Connectivity(config.image_size, config.z_dim, config.channels).to(device)
+        init = initial_encoder(cvae_info, config)
+        if init is not None:
+            model.init_encoder_from(load_cvae(init, device))
+        return model
+
+    def summary(
+        model: Connectivity, frames: Frames, config: ClassifierConfig, device: torch.device
+    ) -> dict[str, float]:
+        return {"accuracy": round(held_out_accuracy(model, frames, config, device), 4)}
+
+    return NetworkRecipe("train-classifier", spec, build, classifier_step, summary)
+
+
 def train_classifier(
     store: Store,
     dataset: ArtifactInfo,
@@ -105,24 +125,4 @@ def train_classifier(
     force: bool = False,
     memory: MemoryConfig = NO_BUDGET,
 ) -> StageOutcome:
-    config = resolved(config, device.type)
-    init = initial_encoder(cvae_info, config)
-    window = plan_window(dataset, config.image_size, memory)
-    spec = classifier_spec(dataset, init, config, seed, window)
-
-    def compute(work: Work) -> Writer:
-        frames = load_frames(dataset, config.image_size, window)
-        torch.manual_seed(seed)
-        model = Connectivity(config.image_size, config.z_dim, config.channels).to(device)
-        if init is not None:
-            model.init_encoder_from(load_cvae(init, device))
-        prepare(model, config.precision)
-        step = classifier_step(model, frames, config, device)
-        result = train_stage(model, step, config, seed, work, "train-classifier", frames.at_update)
-        work.summary = {
-            "accuracy": round(held_out_accuracy(model, frames, config, device), 4),
-            "resumed_from_epoch": result.resumed_from_epoch,
-        }
-        return model_writer(model, result)
-
-    return run_stage(store, spec, compute, force=force)
+    return train_network(classifier_recipe(cvae_info), store, dataset, config, seed, device, force, memory)

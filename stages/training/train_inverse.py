@@ -3,20 +3,17 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 import torch
 from torch import nn
 
-from artifacts.store import ArtifactInfo, Store
-from stages.core.config import NO_BUDGET, InverseConfig, MemoryConfig
-from stages.core.precision import prepare, resolved
-from stages.core.runner import StageOutcome, Work, Writer, run_stage
+from stages.core.config import InverseConfig
 from stages.core.specs import inverse_spec
-from stages.data.datasets import Frames, float_images, load_frames
-from stages.data.window import plan_window
+from stages.data.datasets import Frames, float_images
 from stages.nets.inverse import InverseModel
-from stages.training.loop import model_writer, train_stage
+from stages.training.network_stage import NetworkRecipe, train_network
 
 
 def inverse_batch(
@@ -56,42 +53,27 @@ def inverse_step(
 
 
 @torch.no_grad()
-def held_out_error(model: InverseModel, frames: Frames, config: InverseConfig, device: torch.device) -> float:
+def held_out_error(
+    model: InverseModel, frames: Frames, config: InverseConfig, device: torch.device
+) -> dict[str, float]:
     """Mean absolute action error on a fixed batch, as a fraction of the action bound."""
     obs, target, context, label = inverse_batch(
         frames, config, np.random.default_rng(777), 512, model.action_bound, device
     )
-    return float((model(obs, target, context) - label).abs().mean()) / model.action_bound
+    error = float((model(obs, target, context) - label).abs().mean()) / model.action_bound
+    return {"action_error": round(error, 4)}
 
 
-def train_inverse(
-    store: Store,
-    dataset: ArtifactInfo,
-    config: InverseConfig,
-    seed: int,
-    device: torch.device,
-    force: bool = False,
-    memory: MemoryConfig = NO_BUDGET,
-) -> StageOutcome:
-    config = resolved(config, device.type)
-    window = plan_window(dataset, config.image_size, memory)
-    spec = inverse_spec(dataset, config, seed, window)
+def new_inverse_model(config: InverseConfig, frames: Frames, device: torch.device) -> InverseModel:
+    meta = frames.metadata
+    model = InverseModel(
+        config.image_size, config.channels, meta["action_dim"], meta["action_bound"], config.action_bins
+    )
+    return model.to(device)
 
-    def compute(work: Work) -> Writer:
-        frames = load_frames(dataset, config.image_size, window)
-        meta = frames.metadata
-        torch.manual_seed(seed)
-        model = InverseModel(
-            config.image_size, config.channels, meta["action_dim"], meta["action_bound"], config.action_bins
-        )
-        prepare(model.to(device), config.precision)
-        step = inverse_step(model, frames, config, device)
-        result = train_stage(model, step, config, seed, work, "train-inverse", frames.at_update)
-        work.summary = {
-            "action_error": round(held_out_error(model, frames, config, device), 4),
-            "resumed_from_epoch": result.resumed_from_epoch,
-        }
 
-        return model_writer(model, result)
+INVERSE = NetworkRecipe("train-inverse", inverse_spec, new_inverse_model, inverse_step, held_out_error)
 
-    return run_stage(store, spec, compute, force=force)
+
+train_inverse = partial(train_network, INVERSE)
+"""`train_inverse(store, dataset, config, seed, device, force=False, memory=NO_BUDGET)`."""

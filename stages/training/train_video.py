@@ -3,19 +3,16 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 import torch
 
-from artifacts.store import ArtifactInfo, Store
-from stages.core.config import NO_BUDGET, MemoryConfig, VideoConfig
-from stages.core.precision import prepare, resolved
-from stages.core.runner import StageOutcome, Work, Writer, run_stage
+from stages.core.config import VideoConfig
 from stages.core.specs import video_spec
-from stages.data.datasets import Frames, float_images, load_frames
-from stages.data.window import plan_window
+from stages.data.datasets import Frames, float_images
 from stages.nets.video import VideoPredictor
-from stages.training.loop import model_writer, train_stage
+from stages.training.network_stage import NetworkRecipe, train_network
 
 
 def video_batch(
@@ -49,41 +46,27 @@ def video_step(
 
 
 @torch.no_grad()
-def held_out_error(model: VideoPredictor, frames: Frames, config: VideoConfig, device: torch.device) -> float:
+def held_out_error(
+    model: VideoPredictor, frames: Frames, config: VideoConfig, device: torch.device
+) -> dict[str, float]:
     """Mean squared pixel error of the last predicted frame of a fixed batch of rollouts."""
     first, context, actions, future = video_batch(
         frames, config.rollout, np.random.default_rng(777), 128, device
     )
-    return float(((model(first, context, actions)[:, -1] - future[:, -1]) ** 2).mean())
+    error = float(((model(first, context, actions)[:, -1] - future[:, -1]) ** 2).mean())
+    return {"final_frame_mse": round(error, 5)}
 
 
-def train_video(
-    store: Store,
-    dataset: ArtifactInfo,
-    config: VideoConfig,
-    seed: int,
-    device: torch.device,
-    force: bool = False,
-    memory: MemoryConfig = NO_BUDGET,
-) -> StageOutcome:
-    config = resolved(config, device.type)
-    window = plan_window(dataset, config.image_size, memory)
-    spec = video_spec(dataset, config, seed, window)
+def new_video_model(config: VideoConfig, frames: Frames, device: torch.device) -> VideoPredictor:
+    meta = frames.metadata
+    model = VideoPredictor(
+        config.image_size, config.channels, meta["action_dim"], meta["action_bound"], config.latent_dim
+    )
+    return model.to(device)
 
-    def compute(work: Work) -> Writer:
-        frames = load_frames(dataset, config.image_size, window)
-        meta = frames.metadata
-        torch.manual_seed(seed)
-        model = VideoPredictor(
-            config.image_size, config.channels, meta["action_dim"], meta["action_bound"], config.latent_dim
-        )
-        prepare(model.to(device), config.precision)
-        step = video_step(model, frames, config, device)
-        result = train_stage(model, step, config, seed, work, "train-video", frames.at_update)
-        work.summary = {
-            "final_frame_mse": round(held_out_error(model, frames, config, device), 5),
-            "resumed_from_epoch": result.resumed_from_epoch,
-        }
-        return model_writer(model, result)
 
-    return run_stage(store, spec, compute, force=force)
+VIDEO = NetworkRecipe("train-video", video_spec, new_video_model, video_step, held_out_error)
+
+
+train_video = partial(train_network, VIDEO)
+"""`train_video(store, dataset, config, seed, device, force=False, memory=NO_BUDGET)`."""
