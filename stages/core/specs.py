@@ -109,43 +109,34 @@ def _training_spec(
     return StageSpec(stage, kind, version, params, inputs, dataset.domain)
 
 
-def cvae_spec(
-    dataset: ArtifactInfo, config: CvaeConfig, seed: int, window: Window | None = None
-) -> StageSpec:
+Cvae = ArtifactInfo | None
+"""The CVAE a stage draws on, if any."""
+Memory = Window | None
+"""The window of contexts in memory, None when the whole dataset fits."""
+
+
+def cvae_spec(dataset: ArtifactInfo, config: CvaeConfig, seed: int, window: Memory = None) -> StageSpec:
     return _training_spec("train-cvae", "cvae", CVAE_VERSION, dataset, None, config, seed, window)
 
 
 def cpc_spec(
-    dataset: ArtifactInfo,
-    cvae: ArtifactInfo | None,
-    config: CpcConfig,
-    seed: int,
-    window: Window | None = None,
+    dataset: ArtifactInfo, cvae: Cvae, config: CpcConfig, seed: int, window: Memory = None
 ) -> StageSpec:
     return _training_spec("train-cpc", "connectivity", CPC_VERSION, dataset, cvae, config, seed, window)
 
 
-def inverse_spec(
-    dataset: ArtifactInfo, config: InverseConfig, seed: int, window: Window | None = None
-) -> StageSpec:
+def inverse_spec(dataset: ArtifactInfo, config: InverseConfig, seed: int, window: Memory = None) -> StageSpec:
     return _training_spec("train-inverse", "inverse", INVERSE_VERSION, dataset, None, config, seed, window)
 
 
 def classifier_spec(
-    dataset: ArtifactInfo,
-    cvae: ArtifactInfo | None,
-    config: ClassifierConfig,
-    seed: int,
-    window: Window | None = None,
+    dataset: ArtifactInfo, cvae: Cvae, config: ClassifierConfig, seed: int, window: Memory = None
 ) -> StageSpec:
-    return _training_spec(
-        "train-classifier", "classifier", CLASSIFIER_VERSION, dataset, cvae, config, seed, window
-    )
+    stage, kind = "train-classifier", "classifier"
+    return _training_spec(stage, kind, CLASSIFIER_VERSION, dataset, cvae, config, seed, window)
 
 
-def video_spec(
-    dataset: ArtifactInfo, config: VideoConfig, seed: int, window: Window | None = None
-) -> StageSpec:
+def video_spec(dataset: ArtifactInfo, config: VideoConfig, seed: int, window: Memory = None) -> StageSpec:
     return _training_spec("train-video", "video", VIDEO_VERSION, dataset, None, config, seed, window)
 
 

@@ -78,7 +78,8 @@ def _as_int_rgb(images: np.ndarray) -> np.ndarray:
     return array.astype(np.int32)
 
 
-def _dominant_channel_mask(images: np.ndarray, channel: int) -> np.ndarray:
+def dominant_channel_mask(images: np.ndarray, channel: int) -> np.ndarray:
+    """Boolean mask (..., H, W) of pixels whose `channel` exceeds both others by COLOUR_MARGIN."""
     rgb = _as_int_rgb(images)
     others = [c for c in range(3) if c != channel]
     rivals = np.maximum(rgb[..., others[0]], rgb[..., others[1]])
@@ -87,12 +88,12 @@ def _dominant_channel_mask(images: np.ndarray, channel: int) -> np.ndarray:
 
 def green_mask(images: np.ndarray) -> np.ndarray:
     """Boolean mask (..., H, W) of pixels whose green channel clearly dominates red and blue."""
-    return _dominant_channel_mask(images, 1)
+    return dominant_channel_mask(images, 1)
 
 
 def red_mask(images: np.ndarray) -> np.ndarray:
     """Boolean mask (..., H, W) of pixels whose red channel clearly dominates green and blue."""
-    return _dominant_channel_mask(images, 0)
+    return dominant_channel_mask(images, 0)
 
 
 def block_components(image: np.ndarray, geometry: SceneGeometry) -> list[Component]:

@@ -19,9 +19,8 @@ import cv2
 import numpy as np
 
 from stages.domains.insertion.geometry import CELL, TABLE_HALF
+from stages.domains.segmentation import dominant_channel_mask
 
-COLOUR_MARGIN = 60
-"""A pixel is blue (red) when its B (R) channel exceeds both other channels by at least this much."""
 MIN_PIECE_CELLS = 0.5
 """Blue pieces smaller than this many cells are specks and ignored."""
 MIN_SHAPE_IOU = 0.6
@@ -48,27 +47,12 @@ class Piece:
     """(row, col) in pixels."""
 
 
-def _as_int_rgb(images: np.ndarray) -> np.ndarray:
-    array = np.asarray(images)
-    if array.shape[-1] != 3:
-        raise ValueError(f"expected RGB images with a trailing axis of 3, got shape {array.shape}")
-    if np.issubdtype(array.dtype, np.floating) and array.size and float(array.max()) <= 1.0:
-        array = array * 255.0
-    return array.astype(np.int32)
-
-
-def _dominant(images: np.ndarray, channel: int) -> np.ndarray:
-    rgb = _as_int_rgb(images)
-    others = [c for c in range(3) if c != channel]
-    return rgb[..., channel] - np.maximum(rgb[..., others[0]], rgb[..., others[1]]) >= COLOUR_MARGIN
-
-
 def blue_mask(images: np.ndarray) -> np.ndarray:
-    return _dominant(images, 2)
+    return dominant_channel_mask(images, 2)
 
 
 def red_mask(images: np.ndarray) -> np.ndarray:
-    return _dominant(images, 0)
+    return dominant_channel_mask(images, 0)
 
 
 def cell_area_px(size_px: int) -> float:
