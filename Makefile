@@ -30,8 +30,8 @@ test: lint
 	$(PY) -m pytest
 
 demo: install
-	$(VENV)/bin/htm run --domain wall --preset quick --store $(STORE)
-	@echo "plan strips (PNG) and videos (MP4) of every evaluated task: $(STORE)/evaluation/"
+	@$(VENV)/bin/htm run --domain wall --preset quick --store $(STORE) --json \
+		| $(PY) -c "import json, sys; print('report page:', json.load(sys.stdin)['report'])"
 
 clean-store:
 	rm -rf $(STORE)

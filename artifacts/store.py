@@ -132,7 +132,7 @@ class Store:
         return path
 
     def artifact_files(self, info: ArtifactInfo) -> list[Path]:
-        """The artifact's `.h5` and the files written beside it (contact sheets, strips, videos)."""
+        """The artifact's `.h5` and the files and folders written beside it (strips, videos, report pages)."""
         folder = info.path.parent
         return sorted(p for p in folder.glob(f"{info.id}*") if p.name[len(info.id)] in ".-")
 

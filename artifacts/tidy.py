@@ -95,9 +95,7 @@ def dependents(store: Store, info: ArtifactInfo) -> list[ArtifactInfo]:
 
 def remove_artifact(store: Store, info: ArtifactInfo) -> int:
     """Delete an artifact, the files beside it and its partial work; the bytes freed."""
-    freed = sum(path_size(p) for p in store.artifact_files(info))
-    for path in store.artifact_files(info):
-        path.unlink(missing_ok=True)
+    freed = sum(remove_path(p) for p in store.artifact_files(info))
     for path in (store.root / WORK_DIR / info.key, store.root / WORK_DIR / f"{info.key}.lock"):
         freed += remove_path(path)
     return freed

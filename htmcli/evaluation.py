@@ -183,5 +183,14 @@ def run_command(
         "cached": all(o.cached for o in outcomes.values()),
         "stages": {name: o.as_json() for name, o in outcomes.items()},
     }
+    payload["report"] = str(run_report(evaluation.info).resolve())
     progress.log(json.dumps(evaluation.info.summary))
+    progress.log(f"report page: {payload['report']}")
     session.emit_data(payload, str(evaluation.info.path))
+
+
+def run_report(info: ArtifactInfo) -> Path:
+    """The evaluation's report page beside it (removed with it by `htm rm` and `htm gc`)."""
+    from stages.evaluation.report import write_report
+
+    return write_report([info], info.path.with_name(f"{info.id}-report"))
