@@ -27,7 +27,7 @@ from stages.data.images import display_size, resize, save_png, strip
 from stages.data.tasks import held_out_tasks, render_task
 from stages.domains.arm import geometry
 from stages.domains.arm.domain import ArmDomain, is_held
-from stages.domains.arm.feasibility import check_plan
+from stages.domains.arm.scores import check_plan
 from stages.nets.load import load_connectivity
 from stages.planning.build_graph import embed
 from stages.planning.frame_nodes import draw_frames

@@ -1,7 +1,7 @@
 """Per-task figures of an arm evaluation: is the first plan feasible, does it take the block around the
 wall, did the execution reach the goal, and how far from it did the block end.
 
-Feasibility is judged from the plan's images alone (`stages.domains.arm.feasibility.check_plan`); a strip
+Feasibility is judged from the plan's images alone (`stages.domains.arm.scores.check_plan`); a strip
 of every infeasible plan is written beside the evaluation as `<id>-infeasible-<task>.png`, and every
 failed execution's plan strip and video already lie there (`<id>-<task>-plan.png`, `<id>-<task>.mp4`).
 
@@ -22,7 +22,7 @@ import numpy as np
 
 from stages.data.images import display_size, save_png, strip
 from stages.domains.arm.domain import is_held
-from stages.domains.arm.feasibility import check_plan
+from stages.domains.arm.scores import check_plan
 
 
 def task_groups(f: h5py.File, method: str) -> h5py.Group:

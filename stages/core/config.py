@@ -1,8 +1,7 @@
-"""Typed configuration of every stage, with the presets `tiny`, `quick` and `paper`.
+"""Typed configuration of every stage: one frozen dataclass per stage, its defaults the paper's.
 
-The values here are shared by every domain; a domain's spec may replace some of them for itself.
-
-Each field's docstring is the help text of its command-line option (see `field_help`)."""
+The presets (`stages.core.presets`) replace some of these values, per preset and per domain. Each field's
+docstring is the help text of its command-line option (`stages.core.field_help`)."""
 
 from __future__ import annotations
 

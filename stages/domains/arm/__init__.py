@@ -15,7 +15,7 @@ if TYPE_CHECKING:
 def agent_pixel(image: np.ndarray) -> np.ndarray | None:
     """Where the block is in an image (`feasibility.agent_pixel`, imported here so that the spec loads
     without MuJoCo)."""
-    from stages.domains.arm.feasibility import agent_pixel as locate
+    from stages.domains.arm.scores import agent_pixel as locate
 
     return locate(image)
 

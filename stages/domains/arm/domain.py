@@ -8,7 +8,6 @@ import mujoco
 import numpy as np
 
 from stages.domains.arm import geometry
-from stages.domains.arm.feasibility import score_plan
 from stages.domains.arm.scene import (
     BLOCK_GROUP,
     BLOCK_HALF,
@@ -18,6 +17,7 @@ from stages.domains.arm.scene import (
     ROBOT_GROUPS,
     build_model,
 )
+from stages.domains.arm.scores import score_plan
 from stages.domains.arm.spec import GRASP_RADIUS, SPEC, holds_block
 from stages.domains.base import PlanScores, TaskLabels
 from stages.domains.boxes import segment_hits_box

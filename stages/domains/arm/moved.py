@@ -7,9 +7,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from stages.domains.arm.feasibility import Sighting, blue_mask, green_mask, sighting, table_to_pixel
 from stages.domains.arm.geometry import WORKSPACE_HIGH, WORKSPACE_LOW, block_blocked
 from stages.domains.arm.scene import BLOCK_HALF
+from stages.domains.arm.scores import Sighting, blue_mask, green_mask, sighting, table_to_pixel
 
 INTO_HAND = 0.5
 """Share of free blocks put into the hand (the others are put down at random)."""

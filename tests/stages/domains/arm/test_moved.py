@@ -10,9 +10,9 @@ import pytest
 from stages.data.images import resize
 from stages.domains import domain_spec
 from stages.domains.arm.domain import ArmDomain
-from stages.domains.arm.feasibility import blue_mask, locate
 from stages.domains.arm.geometry import block_blocked
 from stages.domains.arm.moved import MIN_SHIFT_M, block_moved
+from stages.domains.arm.scores import blue_mask, locate
 
 NO_CONTEXT = np.zeros(0, np.float32)
 HELD = [[0.2, 0.45, 0.2, 0.45], [-0.25, 0.75, -0.25, 0.75]]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from stages.domains.arm.domain import ArmDomain
-from stages.domains.arm.feasibility import check_plan, locate, pixel_to_table, score_plan, table_to_pixel
+from stages.domains.arm.scores import check_plan, locate, pixel_to_table, score_plan, table_to_pixel
 
 NO_CONTEXT = np.zeros(0, np.float32)
 

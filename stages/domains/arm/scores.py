@@ -1,4 +1,4 @@
-"""Whether a visual plan of the arm domain is physically possible, judged from its images alone.
+"""Arm plan scores: whether a visual plan is physically possible, judged from its images alone.
 
 Each image is located by colour: the green block and the blue gripper are found as pixel centroids and
 mapped back to the table through the camera (which is orthographic, so the map is affine at a given height).
