@@ -24,7 +24,8 @@ install: $(VENV)/.installed
 lint: install
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
-	$(PY) -m mypy htmcli stages artifacts
+	$(PY) -m mypy htmcli stages artifacts benchmarks tools
+	for script in benchmarks/*.sh tools/*.sh; do bash -n "$$script" || exit 1; done
 
 test: lint
 	$(PY) -m pytest

@@ -26,6 +26,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import h5py
 
@@ -54,7 +55,7 @@ def measured(args: list[str], store: Path) -> Peak:
         out.seek(0)
         err.seek(0)
         if process.returncode != 0:
-            sys.exit(f"{' '.join(command)} failed ({process.returncode}): {err.read().strip()}")
+            raise SystemExit(f"{' '.join(command)} failed ({process.returncode}): {err.read().strip()}")
         output = json.loads(out.read())
     return Peak(usage.ru_maxrss / 1024, seconds, output)
 
@@ -65,7 +66,7 @@ def window_of(artifact: str) -> dict | None:
         return json.loads(f.attrs["params"]).get("window")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--domain", default="obstacle")
     parser.add_argument("--preset", default="paper")
@@ -77,29 +78,35 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=5, help="training updates per run")
     parser.add_argument("--workers", type=int, default=None, help="collection processes [default: htm's]")
     parser.add_argument("--device", default="cpu")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
+    rows = []
+    for n in sorted(args.contexts):
+        rows.append(measure_contexts(n, args))
+        print(_line(rows[-1]), flush=True)
+    _summary(rows, args)
+    return 0
+
+
+def measure_contexts(n: int, args: argparse.Namespace) -> dict[str, Any]:
+    """Collection, then training with and without the budget, over n contexts in a fresh store."""
     workers = [] if args.workers is None else ["--workers", str(args.workers)]
     # --force: under a budget the dataset fits, the key is the one of the run without a budget.
     train = ["--preset", args.preset, "--device", args.device, "--epochs", "1", "--force"]
     train += ["--batches-per-epoch", str(args.updates)]
-    rows = []
-    for n in sorted(args.contexts):
-        with tempfile.TemporaryDirectory(prefix="htm-peak-") as folder:
-            store = Path(folder)
-            collect = ["collect", "--domain", args.domain, "--preset", args.preset, "--contexts", str(n)]
-            collected = measured(collect + workers, store)
-            dataset = ["--dataset", collected.output["artifact"]]
-            row = {"contexts": n, "frames": collected.output["frames"], "collect": collected}
-            row["whole"] = measured([args.stage, *dataset, *train], store)
-            if args.memory_budget > 0:
-                budget = ["--memory-budget", str(args.memory_budget)]
-                row["budget"] = measured([args.stage, *dataset, *train, *budget], store)
-                row["window"] = window_of(row["budget"].output["artifact"])
-            row["file_mib"] = Path(collected.output["artifact"]).stat().st_size / 2**20
-        row["raw_mib"] = row["frames"] * 3 * domain_spec(args.domain).image_size ** 2 / 2**20
-        rows.append(row)
-        print(_line(row), flush=True)
-    _summary(rows, args)
+    with tempfile.TemporaryDirectory(prefix="htm-peak-") as folder:
+        store = Path(folder)
+        collect = ["collect", "--domain", args.domain, "--preset", args.preset, "--contexts", str(n)]
+        collected = measured(collect + workers, store)
+        dataset = ["--dataset", collected.output["artifact"]]
+        row: dict[str, Any] = {"contexts": n, "frames": collected.output["frames"], "collect": collected}
+        row["whole"] = measured([args.stage, *dataset, *train], store)
+        if args.memory_budget > 0:
+            budget = ["--memory-budget", str(args.memory_budget)]
+            row["budget"] = measured([args.stage, *dataset, *train, *budget], store)
+            row["window"] = window_of(row["budget"].output["artifact"])
+        row["file_mib"] = Path(collected.output["artifact"]).stat().st_size / 2**20
+    row["raw_mib"] = row["frames"] * 3 * domain_spec(args.domain).image_size ** 2 / 2**20
+    return row
 
 
 def _line(row: dict) -> str:
@@ -131,4 +138,4 @@ def _summary(rows: list[dict], args: argparse.Namespace) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -16,6 +16,7 @@ import argparse
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import torch
@@ -24,6 +25,7 @@ from artifacts.store import Store
 from stages.core.config import CpcConfig, CvaeConfig, HallucinateConfig, PlanConfig
 from stages.core.precision import PRECISIONS, prepare, resolve
 from stages.core.presets import preset_config
+from stages.data.images import resize
 from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
 from stages.nets.connectivity import Connectivity
@@ -35,21 +37,25 @@ from stages.planning.hallucinate import draw_nodes
 from stages.planning.planner import Graph, Planner
 
 CPU = torch.device("cpu")
+T = TypeVar("T")
 
 
-def networks(store: Path | None, connectivity: str | None) -> tuple[CVAE, Connectivity]:
+def networks(
+    store: Path | None, connectivity: str | None, preset: str = "quick"
+) -> tuple[CVAE, Connectivity]:
+    """The store's newest cvae and connectivity, or the preset's networks with random weights."""
     if store is not None:
         s = Store(store)
         return load_cvae(s.resolve(None, "cvae"), CPU), load_connectivity(
             s.resolve(connectivity, "connectivity"), CPU
         )
-    cvae_cfg, cpc_cfg = preset_config(CvaeConfig, "quick"), preset_config(CpcConfig, "quick")
+    cvae_cfg, cpc_cfg = preset_config(CvaeConfig, preset), preset_config(CpcConfig, preset)
     cvae = CVAE(cvae_cfg.image_size, cvae_cfg.latent_dim, cvae_cfg.channels).eval()
     cpc = Connectivity(cpc_cfg.image_size, cpc_cfg.z_dim, cpc_cfg.channels).eval()
     return cvae, cpc
 
 
-def timed(fn: Callable[[], object]) -> tuple[object, float]:
+def timed(fn: Callable[[], T]) -> tuple[T, float]:
     start = time.perf_counter()
     out = fn()
     return out, time.perf_counter() - start
@@ -69,10 +75,9 @@ def new_context_plan(
     t: dict[str, float] = {}
     config = preset_config(HallucinateConfig, "quick", n_samples=n, precision=precision)
     samples, t["hallucinate"] = timed(lambda: to_uint8(draw_nodes(cvae, to_tensor(context[None]), config, 0)))
-    kept, t["embed"] = timed(lambda: plausible_embeddings(cpc, samples, context))  # type: ignore[arg-type]
-    z, nodes = kept  # type: ignore[misc]
+    (z, nodes), t["embed"] = timed(lambda: plausible_embeddings(cpc, samples, context))
     scores, t["score"] = timed(lambda: cpc.log_scores(z, z).numpy())
-    graph = Graph(samples[nodes.numpy()], context, z, scores)  # type: ignore[arg-type,index]
+    graph = Graph(samples[nodes.numpy()], context, z, scores)
     planner = Planner(graph, cpc, "density", PlanConfig(), CPU)
     _, t["search"] = timed(lambda: planner.plan(start, goal))
     return t, planner
@@ -87,45 +92,59 @@ def plausible_embeddings(
     return z[nodes], nodes
 
 
-def main() -> None:
+def task_images(size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Context, start and goal of block-wall test task 0 at the networks' resolution."""
+    domain = make_domain("wall")
+    context, start, goal = (resize(im, size) for im in render_task(domain, held_out_task(domain, "test", 0)))
+    domain.close()
+    return context, start, goal
+
+
+def latency_row(
+    cvae: CVAE,
+    cpc: Connectivity,
+    images: tuple[np.ndarray, np.ndarray, np.ndarray],
+    n: int,
+    repeats: int,
+    precision: str,
+) -> str:
+    """One line of the table: the median of each part after a warm-up, in ms."""
+    context, start, goal = images
+
+    def plan() -> tuple[dict[str, float], Planner]:
+        return new_context_plan(cvae, cpc, context, start, goal, n, precision)
+
+    plan()  # warm-up
+    runs = [plan() for _ in range(repeats)]
+    median = {k: float(np.median([times[k] for times, _ in runs])) for k in runs[0][0]}
+    planner = runs[-1][1]
+    known = float(np.median([timed(lambda: planner.plan(start, goal))[1] for _ in range(repeats)]))
+    total = sum(median.values())
+    row = [*(median[k] * 1e3 for k in ("hallucinate", "embed", "score", "search")), total * 1e3, known * 1e3]
+    return f"{n:>11} {planner.size:>11} " + " ".join(f"{v:>11.1f}" for v in row) + f" {total / known:>11.1f}"
+
+
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--store", type=Path)
     parser.add_argument("--connectivity", help="The connectivity id (default: the store's newest).")
     parser.add_argument("--samples", type=int, nargs="+", default=[300, 1000])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--precision", choices=PRECISIONS, default="auto")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     torch.set_num_threads(2)
     precision = resolve(args.precision, "cpu")
     cvae, cpc = networks(args.store, args.connectivity)
     prepare(cvae, precision)
     print(f"precision: {precision}")
-    size = cvae.hparams["image_size"]
-    domain = make_domain("wall")
-    from stages.data.images import resize
-
-    context, start, goal = (resize(im, size) for im in render_task(domain, held_out_task(domain, "test", 0)))
+    images = task_images(cvae.hparams["image_size"])
     columns = ("samples", "nodes", "hallucinate", "embed", "score", "search", "new ctx", "known", "ratio")
     print(" ".join(f"{c:>11}" for c in columns))
     for n in args.samples:
-        plan = lambda n=n: new_context_plan(cvae, cpc, context, start, goal, n, precision)  # noqa: E731
-        plan()  # warm-up
-        runs = [plan() for _ in range(args.repeats)]
-        median = {k: float(np.median([times[k] for times, _ in runs])) for k in runs[0][0]}
-        planner = runs[-1][1]
-        nodes = planner.size
-        known = float(
-            np.median([timed(lambda p=planner: p.plan(start, goal))[1] for _ in range(args.repeats)])
-        )
-        total = sum(median.values())
-        row = [
-            *(median[k] * 1e3 for k in ("hallucinate", "embed", "score", "search")),
-            total * 1e3,
-            known * 1e3,
-        ]
-        print(f"{n:>11} {nodes:>11} " + " ".join(f"{v:>11.1f}" for v in row) + f" {total / known:>11.1f}")
+        print(latency_row(cvae, cpc, images, n, args.repeats, precision))
     print("times in ms (median after a warm-up); ratio = new-context plan / known-context plan")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -2,20 +2,23 @@
 each precision, plan latency, and collection with 1 and N workers.
 
     python benchmarks/throughput.py [--parts matmul train sample plan collect] [--steps 20] [--workers N]
+        [--repeats 5] [--contexts 60] [--matmul-size 2048] [--preset quick] [--precisions fp32 bf16]
 
-Networks have the quick preset's widths and random weights (they cost the same to run as trained ones);
-training data is random frames of the quick preset's sizes.
+Networks have the preset's widths and random weights (they cost the same to run as trained ones);
+training data is random frames of the preset's sizes.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import platform
 import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import torch
@@ -36,6 +39,7 @@ from stages.training.train_inverse import inverse_step
 CPU = torch.device("cpu")
 PRECISIONS = ("fp32", "bf16")
 PARTS = ("matmul", "train", "sample", "plan", "collect")
+T = TypeVar("T")
 
 
 def cpu_model() -> str:
@@ -45,7 +49,7 @@ def cpu_model() -> str:
     return platform.processor() or "unknown CPU"
 
 
-def median_seconds(fn: Callable[[], object], repeats: int, warmup: int = 2) -> float:
+def median_seconds(fn: Callable[[], T], repeats: int, warmup: int = 2) -> float:
     for _ in range(warmup):
         fn()
     times = []
@@ -59,7 +63,11 @@ def median_seconds(fn: Callable[[], object], repeats: int, warmup: int = 2) -> f
 def matmul_peak(size: int = 2048, repeats: int = 10) -> None:
     for dtype in (torch.float32, torch.bfloat16):
         a, b = torch.randn(size, size, dtype=dtype), torch.randn(size, size, dtype=dtype)
-        seconds = median_seconds(lambda a=a, b=b: a @ b, repeats)
+
+        def product(a: torch.Tensor = a, b: torch.Tensor = b) -> torch.Tensor:
+            return a @ b
+
+        seconds = median_seconds(product, repeats)
         name = str(dtype).removeprefix("torch.")
         print(f"matmul {size}x{size} {name:9s} {2 * size**3 / seconds / 1e9:8.0f} GFLOP/s")
 
@@ -109,11 +117,11 @@ def steps_per_second(
     return steps / (time.perf_counter() - start)
 
 
-def training_throughput(steps: int) -> None:
-    frames = random_frames(preset_config(CollectConfig, "quick"), 32)
-    cvae_cfg = preset_config(CvaeConfig, "quick")
-    cpc_cfg = preset_config(CpcConfig, "quick")
-    inv_cfg = preset_config(InverseConfig, "quick")
+def training_throughput(steps: int, preset: str, precisions: list[str]) -> None:
+    frames = random_frames(preset_config(CollectConfig, preset), 32)
+    cvae_cfg = preset_config(CvaeConfig, preset)
+    cpc_cfg = preset_config(CpcConfig, preset)
+    inv_cfg = preset_config(InverseConfig, preset)
     bank = frames.observations[:, 0, :, :, :, :].clone()
     banks = Banks(bank, bank.flip(1), bank[:, :16])
     cpc_images = cpc_cfg.contexts_per_batch * (
@@ -122,7 +130,7 @@ def training_throughput(steps: int) -> None:
         + cpc_cfg.hallucinated_negatives
         + 2 * cpc_cfg.plausibility_samples
     )
-    for precision in PRECISIONS:
+    for precision in precisions:
         torch.manual_seed(0)
         cvae = prepare(CVAE(32, cvae_cfg.latent_dim, cvae_cfg.channels), precision)
         rate = steps_per_second(cvae, cvae_step(cvae, frames, cvae_cfg, CPU), precision, steps)
@@ -138,14 +146,12 @@ def training_throughput(steps: int) -> None:
 
 
 @torch.no_grad()
-def sampling_throughput(repeats: int) -> None:
-    cvae_cfg = preset_config(CvaeConfig, "quick")
-    n = round(
-        preset_config(HallucinateConfig, "quick").n_samples
-        * preset_config(HallucinateConfig, "quick").oversample
-    )
+def sampling_throughput(repeats: int, preset: str, precisions: list[str]) -> None:
+    cvae_cfg = preset_config(CvaeConfig, preset)
+    hallucinate = preset_config(HallucinateConfig, preset)
+    n = round(hallucinate.n_samples * hallucinate.oversample)
     context = torch.rand(1, 3, 32, 32)
-    for precision in PRECISIONS:
+    for precision in precisions:
         cvae = prepare(CVAE(32, cvae_cfg.latent_dim, cvae_cfg.channels).eval(), precision)
 
         def sample(cvae: CVAE = cvae, precision: str = precision) -> None:
@@ -163,9 +169,9 @@ def sampling_throughput(repeats: int) -> None:
         print(f"re-encode     {precision}  {n / r:7.0f} images/s  ({n} in {r * 1e3:.0f} ms)")
 
 
-def collection_throughput(workers: int, contexts: int) -> None:
-    """Frames per second of collection (the quick preset's trajectories), process start-up included."""
-    config = preset_config(CollectConfig, "quick", n_contexts=contexts)
+def collection_throughput(workers: int, contexts: int, preset: str) -> None:
+    """Frames per second of collection (the preset's trajectories), process start-up included."""
+    config = preset_config(CollectConfig, preset, n_contexts=contexts)
     frames = contexts * config.n_trajectories * (config.trajectory_length + 1)
     rates = {}
     for n in sorted({1, workers}):
@@ -180,25 +186,21 @@ def collection_throughput(workers: int, contexts: int) -> None:
         print(f"collect       {workers} workers / 1 worker: {rates[workers] / rates[1]:.2f}x")
 
 
-def plan_latency(repeats: int) -> None:
-    """The new-context and known-context plan at the quick preset's 1,000 samples, in each precision."""
-    from plan_latency import networks, new_context_plan
+def plan_latency(repeats: int, preset: str, precisions: list[str]) -> None:
+    """The new-context and known-context plan at the preset's number of samples (quick: 1,000), in each
+    precision."""
+    from plan_latency import networks, new_context_plan, task_images
 
-    from stages.data.images import resize
-    from stages.data.tasks import held_out_task, render_task
-    from stages.domains import make_domain
-
-    cvae, cpc = networks(None, None)
-    domain = make_domain("wall")
-    context, start, goal = (resize(im, 32) for im in render_task(domain, held_out_task(domain, "test", 0)))
-    domain.close()
-    for precision in PRECISIONS:
+    cvae, cpc = networks(None, None, preset)
+    context, start, goal = task_images(32)
+    n = preset_config(HallucinateConfig, preset).n_samples
+    for precision in precisions:
         prepare(cvae, precision)
-        new_context_plan(cvae, cpc, context, start, goal, 1000, precision)  # warm-up
-        runs = [new_context_plan(cvae, cpc, context, start, goal, 1000, precision) for _ in range(repeats)]
+        new_context_plan(cvae, cpc, context, start, goal, n, precision)  # warm-up
+        runs = [new_context_plan(cvae, cpc, context, start, goal, n, precision) for _ in range(repeats)]
         parts = {k: float(np.median([t[k] for t, _ in runs])) for k in runs[0][0]}
         planner = runs[-1][1]
-        known = median_seconds(lambda p=planner: p.plan(start, goal), repeats)
+        known = median_seconds(functools.partial(planner.plan, start, goal), repeats)
         breakdown = ", ".join(f"{k} {v * 1e3:.0f}" for k, v in parts.items())
         print(
             f"plan          {precision}  new context {sum(parts.values()) * 1e3:6.0f} ms ({breakdown}); "
@@ -206,7 +208,7 @@ def plan_latency(repeats: int) -> None:
         )
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS))
     parser.add_argument("--steps", type=int, default=20, help="timed updates per training loop")
@@ -215,23 +217,27 @@ def main() -> None:
     parser.add_argument(
         "--contexts", type=int, default=60, help="contexts collected per timing (the quick preset's)"
     )
-    args = parser.parse_args()
+    parser.add_argument("--matmul-size", type=int, default=2048, help="side of the square matrices")
+    parser.add_argument("--preset", default="quick", help="the preset whose widths and sizes are timed")
+    parser.add_argument("--precisions", nargs="+", choices=PRECISIONS, default=list(PRECISIONS))
+    args = parser.parse_args(argv)
     bf16 = "yes" if cpu_has_fast_bf16() else "no"
     print(
         f"{cpu_model()}, {os.cpu_count()} cores, torch {torch.__version__}, {torch.get_num_threads()} threads"
     )
     print(f"bfloat16 instructions (amx_bf16 or avx512_bf16): {bf16}")
     if "matmul" in args.parts:
-        matmul_peak()
+        matmul_peak(args.matmul_size)
     if "train" in args.parts:
-        training_throughput(args.steps)
+        training_throughput(args.steps, args.preset, args.precisions)
     if "sample" in args.parts:
-        sampling_throughput(args.repeats)
+        sampling_throughput(args.repeats, args.preset, args.precisions)
     if "plan" in args.parts:
-        plan_latency(args.repeats)
+        plan_latency(args.repeats, args.preset, args.precisions)
     if "collect" in args.parts:
-        collection_throughput(args.workers, args.contexts)
+        collection_throughput(args.workers, args.contexts, args.preset)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

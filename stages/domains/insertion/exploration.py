@@ -4,7 +4,7 @@ Uniform starts with independent uniform actions (almost) never carry a shape thr
 jitters in place and is rarely lined up with it. The exploration used for data starts half of the
 trajectories in front of the opening with the shape's narrow side across it and pushes those towards the
 far side with random strength (the other half start anywhere, with uniform actions);
-`benchmarks/insertion_exploration.py` measures what each part changes.
+docs/experiments/2026-12-13-insertion-exploration.md measures what each part changes.
 """
 
 from __future__ import annotations

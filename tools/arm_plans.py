@@ -2,10 +2,10 @@
 wall, did the execution reach the goal, and how far from it did the block end.
 
 Feasibility is judged from the plan's images alone (`stages.domains.arm.scores.check_plan`); a strip
-of every infeasible plan is written beside the evaluation as `<id>-infeasible-<task>.png`, and every
+of every infeasible plan is written beside the evaluation as `<id>-<method>-infeasible-<task>.png`, and every
 failed execution's plan strip and video already lie there (`<id>-<task>-plan.png`, `<id>-<task>.mp4`).
 
-    python benchmarks/arm_plans.py EVALUATION.h5 [--method NAME] [--dataset DATASET.h5]
+    python tools/arm_plans.py EVALUATION.h5 [--method NAME] [--dataset DATASET.h5]
 
 An evaluation of several methods (`htm evaluate --methods ...`) is read for one of them (default htm).
 
@@ -76,16 +76,17 @@ def _yes(flag: bool) -> str:
     return "yes" if flag else "no"
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("evaluation", type=Path, help="an arm evaluation artifact (.h5)")
     parser.add_argument("--method", default="htm", help="the method to read (default htm)")
     parser.add_argument("--dataset", type=Path, help="an arm dataset artifact (.h5)")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     print("\n".join(report(args.evaluation, args.method)))
     if args.dataset is not None:
         print(frame_counts(args.dataset))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -3,7 +3,7 @@
 The held-out contexts are drawn like the training contexts, so they should score about 1 or less; the odd
 images (noise, a blank table, colours inverted, a grey version) should score above the warning threshold.
 
-    python benchmarks/context_ood.py --store S [--tasks 20]
+    python tools/context_ood.py --store S [--tasks 20]
 """
 
 from __future__ import annotations
@@ -31,11 +31,11 @@ def odd_images(context: np.ndarray) -> dict[str, np.ndarray]:
     return {"grey": grey, "blank table": table, "inverted": 255 - context, "noise": noise}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--store", type=Path, required=True)
     parser.add_argument("--tasks", type=int, default=20)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     store = Store(args.store)
     cvae_info = store.resolve(None, "cvae")
     cvae = load_cvae(cvae_info, CPU)
@@ -53,7 +53,8 @@ def main() -> None:
     )
     for name, image in odd_images(contexts[0]).items():
         print(f"  {name} (from test context 0): {score_context(cvae, image, training, CPU).score:.2f}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

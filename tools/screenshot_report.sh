@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Render a report's index.html with headless Chromium (Debian package `chromium`) to a PNG screenshot.
-# Usage: benchmarks/screenshot_report.sh REPORT_DIR/index.html OUT.png [WIDTH] [HEIGHT]
+# Usage: tools/screenshot_report.sh REPORT_DIR/index.html OUT.png [WIDTH] [HEIGHT]
 set -euo pipefail
 page=$(realpath "$1")
 out=$(realpath -m "$2")

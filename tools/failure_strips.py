@@ -2,7 +2,7 @@
 first plan (start to goal, at most `--images` of its images, evenly spaced) and, after a gap, the
 execution's last frame (from its video beside the evaluation).
 
-    python benchmarks/failure_strips.py EVALUATION.h5 OUT.png [--method NAME] [--images N]
+    python tools/failure_strips.py EVALUATION.h5 OUT.png [--method NAME] [--images N]
 
 Each row is labelled with the task's index, its labels (difficulty, cell count or start) and the final
 distance to the goal.
@@ -90,7 +90,7 @@ def failures(path: Path, method: str, images: int) -> np.ndarray:
     return np.concatenate(rows)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -98,13 +98,14 @@ def main() -> None:
     parser.add_argument("out", type=Path)
     parser.add_argument("--method", default="htm")
     parser.add_argument("--images", type=int, default=12, help="plan images per row (default 12)")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     picture = cv2.cvtColor(failures(args.evaluation, args.method, args.images), cv2.COLOR_RGB2BGR)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     if not cv2.imwrite(str(args.out), picture, [cv2.IMWRITE_PNG_COMPRESSION, 9]):
         raise SystemExit(f"could not write {args.out}")
     print(args.out)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

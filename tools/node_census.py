@@ -6,7 +6,7 @@ centre at least `--margin` metres inside the wall inflated by the block's half s
 edge (overlapping it by less than that), or faithful. Prints, for each class, how many samples the graphs
 kept and how many they rejected.
 
-    python benchmarks/node_census.py --store DIR [--connectivity ID] [--margin 0.05]
+    python tools/node_census.py --store DIR [--connectivity ID] [--margin 0.05]
 """
 
 from __future__ import annotations
@@ -77,12 +77,12 @@ def census(store: Store, connectivity: str | None, margin: float) -> tuple[Count
     return kept_counts, rejected_counts, graphs
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--store", type=Path, required=True)
     parser.add_argument("--connectivity", help="Only graphs built with this connectivity id.")
     parser.add_argument("--margin", type=float, default=0.05)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     kept, rejected, graphs = census(Store(args.store), args.connectivity, args.margin)
     total_kept, total_rejected = sum(kept.values()), sum(rejected.values())
     print(f"{graphs} graphs, {total_kept + total_rejected} samples, {total_kept} kept")
@@ -90,7 +90,8 @@ def main() -> None:
     for name in CLASSES:
         share = kept[name] / total_kept if total_kept else float("nan")
         print(f"{name:>20} {kept[name]:>8} {rejected[name]:>9} {share:>14.3f}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -5,13 +5,12 @@ Root attributes that record when and how long a file was written (`created`, `se
 compared, nor are those named with --ignore (such as `inputs`, which holds the paths of the inputs, for
 artifacts made in two stores). Exits 0 when the content is the same, 1 otherwise.
 
-    python benchmarks/same_content.py A.h5 B.h5 [--ignore inputs]
+    python tools/same_content.py A.h5 B.h5 [--ignore inputs]
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import h5py
@@ -80,19 +79,19 @@ def compare(path_a: Path, path_b: Path, ignored: tuple[str, ...]) -> tuple[list[
     return content, storage
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("a", type=Path)
     parser.add_argument("b", type=Path)
     parser.add_argument("--ignore", action="append", default=[], help="a root attribute not to compare")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     content, storage = compare(args.a, args.b, tuple(args.ignore))
     for line in content + storage:
         print(line)
     print("content: " + ("same" if not content else "DIFFERENT"))
     print("storage (chunk shapes, filters, chunk bytes): " + ("same" if not storage else "different"))
-    sys.exit(1 if content else 0)
+    return 1 if content else 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
