@@ -72,6 +72,12 @@ class Episode:
     def no_actions(self) -> np.ndarray:
         return np.zeros((0, self.action_dim), np.float32)
 
+    @property
+    def first_plan_feasible(self) -> bool:
+        """Whether the first plan passes the domain's feasibility check: every one of its transitions is
+        feasible (a feasibility score of exactly 1)."""
+        return bool(self.scores) and self.scores[0]["feasibility"] == 1.0
+
     def mean_score(self, name: str) -> float:
         return float(np.mean([s[name] for s in self.scores])) if self.scores else float("nan")
 

@@ -57,7 +57,10 @@ UNIT_RANGE = ("success_rate", *PLAN_SCORES)
 
 def method_summary(episodes: Sequence[Episode]) -> dict[str, object]:
     """One method's scores over its tasks: each a mean with its 95% interval (success as a proportion)."""
-    summary: dict[str, object] = {"tasks": len(episodes)}
+    summary: dict[str, object] = {
+        "tasks": len(episodes),
+        "first_plans_feasible": sum(e.first_plan_feasible for e in episodes),
+    }
     summary |= with_interval(
         "success_rate", proportion_interval(sum(e.success for e in episodes), len(episodes))
     )

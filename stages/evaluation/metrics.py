@@ -13,6 +13,7 @@ def aggregate(episodes: list[Episode]) -> dict[str, float]:
     """Means over tasks, and the success rate of each group of tasks the domain's labels pick out."""
     summary: dict[str, float] = {
         "tasks": len(episodes),
+        "first_plans_feasible": sum(e.first_plan_feasible for e in episodes),
         "success_rate": float(np.mean([e.success for e in episodes])),
     }
     if all(e.success_tight is not None for e in episodes):
