@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-import torch
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -19,8 +18,7 @@ from stages.data.collect import collect
 from stages.training.train_cpc import train_cpc
 from stages.training.train_cvae import train_cvae
 from stages.training.train_inverse import train_inverse
-
-CPU = torch.device("cpu")
+from tests.helpers import CPU
 
 
 @dataclass(frozen=True)

@@ -69,8 +69,9 @@ def test_removing_an_artifact_removes_the_files_beside_it_and_reports_its_users(
     beside = data.path.with_name(f"{data.id}-000.mp4")
     beside.write_bytes(b"video")
     assert ids(dependents(store, data)) == {cvae.id}
-    freed = remove_artifact(store, data)
-    assert freed > 0
+    files = (data.path, data.path.with_suffix(".png"), beside)
+    sizes = sum(path.stat().st_size for path in files)
+    assert remove_artifact(store, data) == sizes
     assert not data.path.exists() and not beside.exists()
     assert not data.path.with_suffix(".png").exists()
     assert cvae.path.exists()

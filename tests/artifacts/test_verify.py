@@ -8,6 +8,7 @@ from artifacts.h5io import write_array, write_images
 from artifacts.keys import cache_key
 from artifacts.store import Store, read_info
 from artifacts.verify import artifact_paths, verify_artifact
+from tests.helpers import flip_byte_in_chunk
 
 ATTRS = {"stage": "collect", "params": "{}", "domain": "wall", "summary": "{}"}
 
@@ -23,16 +24,6 @@ def write(store: Store, kind: str, seed: int, inputs: dict | None = None) -> Pat
 def input_of(path: Path) -> dict:
     info = read_info(path)
     return {"dataset": {"kind": info.kind, "key": info.key, "path": str(info.path)}}
-
-
-def flip_byte_in_chunk(path: Path, dataset: str, chunk: int = 0) -> None:
-    with h5py.File(path, "r") as f:
-        offset = f[dataset].id.get_chunk_info(chunk).byte_offset
-    with open(path, "r+b") as handle:
-        handle.seek(offset + 10)
-        byte = handle.read(1)
-        handle.seek(offset + 10)
-        handle.write(bytes([byte[0] ^ 0xFF]))
 
 
 def test_intact_store_verifies(store: Store) -> None:

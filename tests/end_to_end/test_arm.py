@@ -9,7 +9,8 @@ import h5py
 import numpy as np
 import pytest
 
-from tests.htmcli.test_cli import assert_one_line_error, htm
+from stages.data.tasks import read_tasks
+from tests.helpers import assert_one_line_error, htm, mean_success, per_task_mean, scored_again, stored_tasks
 
 
 @pytest.fixture(scope="module")
@@ -20,21 +21,25 @@ def arm_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     return store, json.loads(result.stdout)
 
 
+@pytest.mark.slow
 def test_tiny_run_skips_the_cvae_and_evaluates_two_tasks(arm_run: tuple[Path, dict]) -> None:
     store, payload = arm_run
     assert set(payload["stages"]) == {"collect", "train-cpc", "train-inverse", "evaluate"}
     assert not (store / "cvae").exists()
     assert payload["tasks"] == 2 and payload["start_held_tasks"] == 1
-    assert 0.0 <= payload["success_rate"] <= 1.0 and 0.0 <= payload["feasibility"] <= 1.0
     assert payload["stages"]["collect"]["frames"] == 12 * 11
     with h5py.File(payload["artifact"], "r") as f:
         plan = f["task-000/plan"][()]
         assert plan.ndim == 4 and plan.shape[-1] == 3 and len(plan) >= 2
         assert list(f["results/start_held"][()]) == [False, True]
+        outcomes = scored_again(f, stored_tasks(f))
+        assert payload["feasibility"] == pytest.approx(per_task_mean(f, "feasibility", 2), abs=1e-4)
+    assert payload["success_rate"] == pytest.approx(mean_success(outcomes), abs=1e-4)
     again = json.loads(htm("run", "--domain", "arm", "--preset", "tiny", "--json", store=store).stdout)
     assert again["cached"] and again["artifact"] == payload["artifact"]
 
 
+@pytest.mark.slow
 def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Path) -> None:
     store, payload = arm_run
     dataset = payload["stages"]["collect"]["id"]
@@ -67,11 +72,15 @@ def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Pat
     executed = htm("execute", "--task", str(task / "task.json"), "--preset", "tiny", "--json", store=store)
     assert executed.returncode == 0, executed.stderr
     result = json.loads(executed.stdout)
-    assert isinstance(result["success"], bool) and result["final_distance"] >= 0
+    with h5py.File(result["artifact"], "r") as f:
+        (outcome,) = scored_again(f, read_tasks(task / "task.json"))
+    assert result["success"] is outcome.success
+    assert result["final_distance"] == pytest.approx(outcome.final_distance, abs=1e-4)
     assert result["start_held"] is False and np.isfinite(result["feasibility"])
     assert Path(result["video"]).stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_planning_without_context_or_frames_and_both_sources_are_one_line_errors(
     arm_run: tuple[Path, dict], tmp_path: Path
 ) -> None:

@@ -7,9 +7,11 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import cv2
+import h5py
+import pytest
 from PIL import Image
 
-from tests.htmcli.test_cli import assert_one_line_error, htm
+from tests.helpers import assert_one_line_error, htm, mean_success, scored_again, stored_tasks
 
 METHODS = ("htm", "sptm", "vf-mse", "vf-green", "inverse")
 SCORES = ("success_rate", "final_distance", "fidelity", "feasibility", "completeness", "plan_seconds")
@@ -48,6 +50,7 @@ def readable_image(path: Path) -> bool:
     return cv2.imread(str(path)) is not None
 
 
+@pytest.mark.slow
 def test_five_methods_on_the_same_tasks_with_a_report(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     missing = htm("evaluate", "--methods", "htm,sptm", "--preset", "tiny", store=store)
@@ -62,9 +65,13 @@ def test_five_methods_on_the_same_tasks_with_a_report(tiny_pipeline, tmp_path: P
     assert result.returncode == 0, result.stderr
     payload = json.loads(result.stdout)
     assert list(payload["methods"]) == sorted(METHODS) and payload["tasks"] == 2
+    with h5py.File(payload["artifact"], "r") as f:
+        tasks = stored_tasks(f)
+        rescored = {name: mean_success(scored_again(f[f"methods/{name}"], tasks)) for name in METHODS}
     for name in METHODS:
         scores = payload["methods"][name]
-        assert scores["tasks"] == 2 and 0.0 <= scores["success_rate"] <= 1.0
+        assert scores["tasks"] == 2
+        assert scores["success_rate"] == pytest.approx(rescored[name], abs=1e-4), name
         for key in SCORES:
             assert key in scores and f"{key}_ci95" in scores
         low, high = scores["success_rate_ci95"]

@@ -11,10 +11,11 @@ import h5py
 import numpy as np
 import pytest
 
+from stages.data.tasks import read_tasks
 from stages.domains.insertion.domain import InsertionDomain, decode_shape
 from stages.domains.insertion.scores import blue_mask, cell_area_px
 from stages.domains.insertion.shapes import TRAIN_CELL_COUNTS, is_connected, is_passable
-from tests.htmcli.test_cli import assert_one_line_error, htm
+from tests.helpers import assert_one_line_error, htm, mean_success, per_task_mean, scored_again, stored_tasks
 
 
 @pytest.fixture(scope="module")
@@ -51,21 +52,25 @@ def test_collect_writes_training_shapes_only(tmp_path: Path) -> None:
     domain.close()
 
 
+@pytest.mark.slow
 def test_tiny_run_reports_difficulty_and_cell_counts(tiny_run: tuple[Path, dict[str, Any]]) -> None:
     store, payload = tiny_run
     assert set(payload["stages"]) == {"collect", "train-cvae", "train-cpc", "train-inverse", "evaluate"}
     assert payload["tasks"] == 2
     assert payload["difficulty_hard_tasks"] == 1 and payload["difficulty_easy_tasks"] == 1
     assert payload["cells_3_tasks"] == 2
-    for key in ("success_rate", "difficulty_hard_success_rate", "difficulty_easy_success_rate"):
-        assert 0.0 <= payload[key] <= 1.0
-    for key in ("fidelity", "feasibility", "completeness"):
-        assert 0.0 <= payload[key] <= 1.0
     with h5py.File(payload["artifact"]) as f:
         assert list(f["results/difficulty"].asstr()[:]) == ["hard", "easy"]
         assert f["results/final_distance"].shape == (2,)
+        hard, easy = scored_again(f, stored_tasks(f))
+        for key in ("fidelity", "feasibility", "completeness"):
+            assert payload[key] == pytest.approx(per_task_mean(f, key, 2), abs=1e-4), key
+    assert payload["success_rate"] == pytest.approx(mean_success([hard, easy]), abs=1e-4)
+    assert payload["difficulty_hard_success_rate"] == float(hard.success)
+    assert payload["difficulty_easy_success_rate"] == float(easy.success)
 
 
+@pytest.mark.slow
 def test_task_plan_execute(tiny_run: tuple[Path, dict[str, Any]], tmp_path: Path) -> None:
     store, _ = tiny_run
     d = tmp_path / "task"
@@ -76,7 +81,8 @@ def test_task_plan_execute(tiny_run: tuple[Path, dict[str, Any]], tmp_path: Path
     assert len(task["start"]["pose"]) == 3 and len(task["goal"]["pose"]) == 3
     assert json.loads(made.stdout)["difficulty"] == "easy"
     context = cv2.imread(str(d / "context.png"))
-    assert context.shape == (64, 64, 3) and blue_mask(context[..., ::-1]).sum() > 0
+    assert context.shape == (64, 64, 3)
+    assert blue_mask(context[..., ::-1]).sum() == pytest.approx(3 * cell_area_px(64), rel=0.25)
     images = [f"--{role}={d / role}.png" for role in ("context", "start", "goal")]
     planned = htm("plan", *images, "--preset", "tiny", "--json", store=store)
     assert planned.returncode == 0, planned.stderr
@@ -84,7 +90,10 @@ def test_task_plan_execute(tiny_run: tuple[Path, dict[str, Any]], tmp_path: Path
     executed = htm("execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store)
     assert executed.returncode == 0, executed.stderr
     result = json.loads(executed.stdout)
-    assert isinstance(result["success"], bool) and result["final_distance"] >= 0
+    with h5py.File(result["artifact"], "r") as f:
+        (outcome,) = scored_again(f, read_tasks(d / "task.json"))
+    assert result["success"] is outcome.success
+    assert result["final_distance"] == pytest.approx(outcome.final_distance, abs=1e-4)
     assert result["difficulty"] == "easy" and result["cells"] == "3"
 
 
@@ -92,6 +101,7 @@ TASK = {"domain": "insertion", "context": {"cells": [[0, 0], [1, 0], [1, 1]]}}
 GOOD_POSES = {"start": {"pose": [-0.2, 0.1, 0.0]}, "goal": {"pose": [0.2, -0.1, 1.0]}}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("change", "fragment"),
     [

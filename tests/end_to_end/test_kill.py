@@ -15,7 +15,7 @@ import pytest
 
 from artifacts.store import Store
 from artifacts.verify import artifact_paths, verify_artifact
-from tests.htmcli.test_cli import htm
+from tests.helpers import htm
 
 KILLS_PER_STAGE = 2
 TRAINING = ["--preset", "tiny", "--seed", "1", "--epochs", "3", "--batches-per-epoch", "8"]
@@ -76,6 +76,7 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stage", ["collect", "train-cvae", "train-cpc", "train-inverse", "evaluate"])
 def test_a_killed_stage_leaves_a_verifiable_store_and_resumes(stage: str, tiny_pipeline, tmp_path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root

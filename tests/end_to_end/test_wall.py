@@ -10,10 +10,15 @@ import time
 from pathlib import Path
 
 import cv2
+import h5py
+import numpy as np
+import pytest
 
-from tests.htmcli.test_cli import htm
+from stages.data.tasks import read_tasks
+from tests.helpers import htm, mean_success, scored_again, stored_tasks
 
 
+@pytest.mark.slow
 def test_tiny_run_then_everything_cached(tmp_path: Path) -> None:
     store = tmp_path / "store"
     first = htm("run", "--domain", "wall", "--preset", "tiny", "--json", store=store)
@@ -21,12 +26,17 @@ def test_tiny_run_then_everything_cached(tmp_path: Path) -> None:
     payload = json.loads(first.stdout)
     assert set(payload["stages"]) == {"collect", "train-cvae", "train-cpc", "train-inverse", "evaluate"}
     assert not any(stage["cached"] for stage in payload["stages"].values())
-    assert 0.0 <= payload["success_rate"] <= 1.0 and payload["tasks"] == 2
+    assert payload["tasks"] == 2
+    with h5py.File(payload["artifact"], "r") as f:
+        outcomes = scored_again(f, stored_tasks(f))
+    assert payload["success_rate"] == pytest.approx(mean_success(outcomes), abs=1e-4)
+    assert payload["final_distance"] == pytest.approx(np.mean([o.final_distance for o in outcomes]), abs=1e-4)
     second = json.loads(htm("run", "--domain", "wall", "--preset", "tiny", "--json", store=store).stdout)
     assert second["cached"] and all(stage["cached"] for stage in second["stages"].values())
     assert second["artifact"] == payload["artifact"]
 
 
+@pytest.mark.slow
 def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     d = tmp_path / "task"
@@ -71,7 +81,10 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
     executed = htm("execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store)
     assert executed.returncode == 0, executed.stderr
     result = json.loads(executed.stdout)
-    assert isinstance(result["success"], bool) and result["final_distance"] >= 0
+    with h5py.File(result["artifact"], "r") as f:
+        (outcome,) = scored_again(f, read_tasks(d / "task.json"))
+    assert result["success"] is outcome.success
+    assert result["final_distance"] == pytest.approx(outcome.final_distance, abs=1e-4)
     assert Path(result["video"]).stat().st_size > 0 and Path(result["plan_strip"]).exists()
 
     many = tmp_path / "tasks.jsonl"
@@ -85,10 +98,14 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
     for key in ("success_rate", "final_distance", "steps", "fidelity", "feasibility", "completeness"):
         assert key in summary
     assert "strata" not in summary
+    with h5py.File(summary["artifact"], "r") as f:
+        outcomes = scored_again(f, read_tasks(many))
+    assert summary["success_rate"] == pytest.approx(mean_success(outcomes), abs=1e-4)
 
     stress = htm("evaluate", "--split", "stress", "--tasks", "6", "--preset", "tiny", "--json", store=store)
     assert stress.returncode == 0, stress.stderr
-    strata = json.loads(stress.stdout)["strata"]
+    stressed = json.loads(stress.stdout)
+    strata = stressed["strata"]
     assert {name: s["tasks"] for name, s in strata.items()} == {
         "narrow_gap": 2,
         "edge_corridor": 1,
@@ -96,9 +113,15 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
         "table_corner": 1,
         "in_gap": 1,
     }
-    assert all(0.0 <= s["success_rate"] <= 1.0 for s in strata.values())
+    with h5py.File(stressed["artifact"], "r") as f:
+        tasks = stored_tasks(f)
+        outcomes = scored_again(f, tasks)
+    for name, stratum in strata.items():
+        scored = [o for o, t in zip(outcomes, tasks, strict=True) if t.stratum == name]
+        assert stratum["success_rate"] == pytest.approx(mean_success(scored), abs=1e-4), name
 
 
+@pytest.mark.slow
 def test_sigkilled_training_resumes_from_its_last_epoch(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     for path in store.glob("cvae/*"):
@@ -125,6 +148,7 @@ def test_sigkilled_training_resumes_from_its_last_epoch(tiny_pipeline, tmp_path:
     assert not list(store.rglob("*.partial")) and not list(store.glob(".work/*/checkpoint.pt"))
 
 
+@pytest.mark.slow
 def test_hallucinate_then_build_graph_with_and_without_rejection(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     d = tmp_path / "task"
@@ -150,41 +174,3 @@ def test_hallucinate_then_build_graph_with_and_without_rejection(tiny_pipeline, 
     everything = json.loads(kept_all.stdout)
     assert everything["nodes"] == 40 and everything["rejected"] == 0 and everything["rejected_sheet"] is None
     assert everything["id"] != built["id"]
-
-
-def test_obstacle_domain_through_the_command_line(tmp_path: Path) -> None:
-    """`htm run --domain obstacle --preset tiny`, then each stage command on the store it made."""
-    store = tmp_path / "store"
-    run = htm("run", "--domain", "obstacle", "--preset", "tiny", "--json", store=store)
-    assert run.returncode == 0, run.stderr
-    payload = json.loads(run.stdout)
-    assert payload["tasks"] == 2 and 0.0 <= payload["success_rate_tight"] <= payload["success_rate"] <= 1.0
-    assert payload["detour_leave_pocket_tasks"] == 1 and payload["blocked_tasks"] >= 1
-    collected = json.loads(
-        htm("collect", "--domain", "obstacle", "--preset", "tiny", "--json", store=store).stdout
-    )
-    assert collected["cached"] and collected["id"] == payload["stages"]["collect"]["id"]
-    evaluated = json.loads(
-        htm("evaluate", "--domain", "obstacle", "--preset", "tiny", "--json", store=store).stdout
-    )
-    assert evaluated["cached"] and evaluated["id"] == payload["id"]
-
-    d = tmp_path / "task"
-    made = htm("task", "--domain", "obstacle", "--split", "test", "--index", "4", "--out", str(d), "--json")
-    assert made.returncode == 0, made.stderr
-    task = json.loads(made.stdout)
-    assert task["blocked"] is True and task["detour"] == "far_end" and len(task["context"]["joints_xy"]) == 4
-    executed = htm("execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store)
-    assert executed.returncode == 0, executed.stderr
-    result = json.loads(executed.stdout)
-    assert result["detour"] == "far_end" and isinstance(result["success_tight"], bool)
-    assert result["closest_distance"] <= result["final_distance"]
-    assert Path(result["video"]).stat().st_size > 0 and cv2.imread(result["plan_strip"]) is not None
-
-    untrained = json.loads((d / "task.json").read_text())
-    untrained["context"]["joints_xy"] = [[-1.2, -1.2], [1.2, -1.2], [1.2, 1.2], [-1.2, 1.2]]
-    untrained.update(start={"block_xy": [0.0, 0.0]}, goal={"block_xy": [0.5, 0.5]}, max_steps=3)
-    (tmp_path / "big.json").write_text(json.dumps(untrained))
-    warned = htm("execute", "--task", str(tmp_path / "big.json"), "--preset", "tiny", "--json", store=store)
-    assert warned.returncode == 0, warned.stderr
-    assert "outside what was trained on" in warned.stderr

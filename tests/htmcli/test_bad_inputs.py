@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
-from tests.htmcli.test_cli import htm
+from tests.helpers import htm
 
 TASK = {"domain": "wall", "context": {"wall_xy": [0.0, 0.0]}, "start": {"block_xy": [-0.5, 0.0]}}
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +12,11 @@ import cv2
 import h5py
 import numpy as np
 import pytest
+from typer.main import get_command
+from typer.testing import CliRunner
+
+from htmcli.app import app
+from tests.helpers import assert_one_line_error, htm
 
 STAGE_COMMANDS = [
     "collect",
@@ -25,43 +30,53 @@ STAGE_COMMANDS = [
     "plan",
     "execute",
 ]
-OTHER_COMMANDS = ["task", "evaluate", "run", "report", "ls", "show", "verify", "gc", "rm"]
+OTHER_COMMANDS = ["task", "evaluate", "run", "report", "ls", "show", "verify", "gc", "rm", "doctor"]
+REGISTERED = get_command(app).commands  # type: ignore[attr-defined]
 
 
-def htm(
-    *args: str, store: Path | None = None, env: dict[str, str] | None = None
-) -> subprocess.CompletedProcess[str]:
-    full_env = {**os.environ, **(env or {})}
-    full_env.pop("HTM_DEBUG", None)
-    cmd = [sys.executable, "-m", "htmcli", *args]
-    if store is not None:
-        cmd += ["--store", str(store)]
-    return subprocess.run(cmd, capture_output=True, text=True, env=full_env, timeout=300)
+def help_text(*args: str) -> str:
+    """`htm ARGS --help` in this process, wide enough that no line wraps."""
+    result = CliRunner().invoke(app, [*args, "--help"], terminal_width=400)
+    assert result.exit_code == 0, result.output
+    return result.stdout
 
 
-def assert_one_line_error(result: subprocess.CompletedProcess[str], fragment: str) -> None:
-    assert result.returncode == 1, result.stderr
-    assert "Traceback" not in result.stderr
-    lines = [line for line in result.stderr.splitlines() if line.startswith("htm: error:")]
-    assert len(lines) == 1 and fragment in lines[0], result.stderr
+def names_the_word(text: str, word: str) -> bool:
+    return re.search(rf"(?<![\w-]){re.escape(word)}(?![\w-])", text) is not None
+
+
+def test_the_installed_console_script_lists_every_command() -> None:
+    """The `htm` entry point that pip installs beside this interpreter starts the app."""
+    script = Path(sys.executable).with_name("htm")
+    result = subprocess.run([str(script), "--help"], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert all(names_the_word(result.stdout, name) for name in STAGE_COMMANDS + OTHER_COMMANDS)
 
 
 def test_help_lists_every_command() -> None:
-    result = htm("--help")
-    assert result.returncode == 0
-    for name in STAGE_COMMANDS + OTHER_COMMANDS:
-        assert name in result.stdout
+    assert sorted(REGISTERED) == sorted(STAGE_COMMANDS + OTHER_COMMANDS)
+    text = help_text()
+    for name in REGISTERED:
+        assert names_the_word(text, name), name
 
 
-@pytest.mark.parametrize("name", STAGE_COMMANDS + OTHER_COMMANDS)
-def test_each_command_has_help_saying_what_it_reads_and_writes(name: str) -> None:
-    result = htm(name, "--help")
-    assert result.returncode == 0
-    text = " ".join(result.stdout.split())
-    if name in STAGE_COMMANDS:
-        for option in ("--store", "--json", "--force", "--seed", "--preset"):
-            assert option in text
-        assert "writes" in text.lower()
+@pytest.mark.parametrize("name", sorted(REGISTERED))
+def test_each_command_help_lists_every_option_with_its_help(name: str) -> None:
+    text = help_text(name)
+    flat = " ".join(text.split())
+    for param in REGISTERED[name].params:
+        words = [*param.opts, *param.secondary_opts] if param.param_type_name == "option" else [param.name]
+        for word in words:
+            assert names_the_word(text, word), f"{name} --help lacks {word}"
+        assert param.help and " ".join(param.help.split()) in flat, f"{name} --help lacks {param.name}'s help"
+
+
+@pytest.mark.parametrize("name", STAGE_COMMANDS)
+def test_each_stage_command_says_what_it_writes_and_takes_the_shared_options(name: str) -> None:
+    text = help_text(name)
+    for option in ("--store", "--json", "--force", "--seed", "--preset"):
+        assert names_the_word(text, option)
+    assert "writes" in text.lower()
 
 
 def test_unknown_option_is_a_usage_error() -> None:

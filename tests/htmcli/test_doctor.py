@@ -14,6 +14,7 @@ from typer.testing import CliRunner
 from artifacts.errors import HtmError
 from htmcli import doctor
 from htmcli.app import app
+from stages.core import precision
 
 ROOT = Path(__file__).resolve().parents[2]
 PINS = doctor.pinned_versions()
@@ -89,6 +90,7 @@ def test_a_missing_package_is_shown_but_not_warned_about(monkeypatch: pytest.Mon
 def test_doctor_json_is_one_object_with_every_pin(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(doctor, "installed_version", installed_as({"numpy": "1.26.4"}))
     monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    monkeypatch.setattr(precision, "cpu_has_fast_bf16", lambda: True)
     result = runner.invoke(app, ["doctor", "--json"])
     assert result.exit_code == 0, result.output
     payload = json.loads(result.stdout)
@@ -97,7 +99,7 @@ def test_doctor_json_is_one_object_with_every_pin(monkeypatch: pytest.MonkeyPatc
     numpy_row = next(package for package in payload["packages"] if package["name"] == "numpy")
     assert numpy_row == {"name": "numpy", "pinned": PINS["numpy"], "installed": "1.26.4", "status": "DIFFERS"}
     assert payload["mujoco_gl"] == "osmesa"
-    assert isinstance(payload["cpu_fast_bf16"], bool)
+    assert payload["cpu_fast_bf16"] is True
     assert payload["torch_device"] == "cpu" or payload["torch_device"].startswith("cuda (")
     assert len(warning_lines(result.stderr)) == 1
 

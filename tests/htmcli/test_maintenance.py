@@ -5,8 +5,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from tests.artifacts.test_verify import flip_byte_in_chunk
-from tests.htmcli.test_cli import htm
+import pytest
+
+from tests.helpers import flip_byte_in_chunk, htm
 
 MODELS = {"dataset", "cvae", "connectivity", "inverse"}
 
@@ -19,6 +20,7 @@ def store_bytes(store: Path) -> int:
     return sum(p.stat().st_size for p in store.rglob("*") if p.is_file())
 
 
+@pytest.mark.slow
 def test_gc_after_two_evaluations_keeps_what_the_last_one_needs(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     first = htm("evaluate", "--preset", "tiny", "--json", "--quiet", store=store)

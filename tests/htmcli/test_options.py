@@ -6,10 +6,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
 
+from htmcli.app import app
 from stages.core.config import MemoryConfig
 from stages.core.field_help import field_help
-from tests.htmcli.test_cli import assert_one_line_error, htm
+from tests.helpers import assert_one_line_error, htm
 
 
 def test_unknown_precision_is_one_line(tiny_pipeline, tmp_path: Path) -> None:
@@ -31,8 +33,8 @@ def test_no_workers_is_one_line(tmp_path: Path) -> None:
     "name", ["train-cvae", "train-cpc", "train-inverse", "train-classifier", "train-video", "run"]
 )
 def test_memory_options_take_their_help_from_the_config(name: str) -> None:
-    result = htm(name, "--help")
-    assert result.returncode == 0
+    result = CliRunner().invoke(app, [name, "--help"])
+    assert result.exit_code == 0, result.output
 
     def words(text: str) -> str:
         """The text as one line, with the help's line breaks inside hyphenated words undone."""

@@ -17,8 +17,7 @@ from stages.evaluation.metrics import aggregate
 from stages.nets.inverse import InverseModel
 from stages.planning.planner import Graph, Planner, VisualPlan, make_planner
 from stages.planning.task_graph import prepare_graph
-
-CPU = torch.device("cpu")
+from tests.helpers import CPU
 
 
 @dataclass

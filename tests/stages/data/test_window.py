@@ -17,9 +17,8 @@ from stages.nets.inverse import InverseModel
 from stages.training.loop import train
 from stages.training.train_cpc import train_cpc
 from stages.training.train_inverse import inverse_step, train_inverse
-from tests.htmcli.test_cli import htm
+from tests.helpers import CPU, htm
 
-CPU = torch.device("cpu")
 CONTEXT_GIB = 6 * 11 * 3 * 32 * 32 / 2**30
 """One context of the tiny dataset at 32 px: 6 trajectories of 11 frames."""
 
@@ -39,12 +38,17 @@ def test_training_on_a_window_of_contexts_runs_under_its_own_key(tiny_pipeline, 
     assert not outcome.cached
     assert outcome.info.params["window"] == {"contexts": 2, "rotate_every": 5}
     assert outcome.info.key != tiny_pipeline.connectivity.key
-    summary = outcome.info.summary
-    assert 0.0 <= summary["accuracy"] <= 1.0 and 0.0 <= summary["plausible_samples"] <= 1.0
     with h5py.File(outcome.info.path, "r") as f:
         losses = f["epoch_losses"][()]
         weights = f["model/W"][()]
     assert len(losses) == config.epochs and np.isfinite(losses).all() and np.isfinite(weights).all()
+    dataset, cvae = tiny_pipeline.dataset, tiny_pipeline.cvae
+    again = train_cpc(store, dataset, cvae, config, 0, CPU, memory=memory, force=True)
+    assert not again.cached and {"accuracy", "plausible_samples"} <= set(again.info.summary)
+    assert again.info.summary == outcome.info.summary, "the same seed and window train the same model"
+    with h5py.File(again.info.path, "r") as f:
+        np.testing.assert_array_equal(f["epoch_losses"][()], losses)
+        np.testing.assert_array_equal(f["model/W"][()], weights)
 
 
 def windowed_inverse(dataset, work: Path, epochs: int) -> torch.nn.Module:

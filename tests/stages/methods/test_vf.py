@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 import torch
 
+from stages.domains.segmentation import COLOUR_MARGIN
 from stages.methods.vf import NO_AGENT_DISTANCE, colour_centre_distance, green_centre, pixel_mse
 from stages.nets.layers import to_tensor
 
@@ -25,7 +26,7 @@ def batch(*images: np.ndarray) -> torch.Tensor:
 def test_green_centre_of_a_square_is_its_middle() -> None:
     centres, total = green_centre(batch(scene(slice(4, 8), slice(20, 26))))
     assert centres[0].tolist() == pytest.approx([6 / SIDE, 23 / SIDE])
-    assert total[0] > 0
+    assert total[0].item() == pytest.approx(4 * 6 * (200 - 30 - COLOUR_MARGIN) / 255, rel=1e-5)
 
 
 def test_colour_centre_distance_is_the_distance_between_block_centres() -> None:

@@ -12,8 +12,7 @@ from stages.nets.load import load_connectivity
 from stages.planning.build_graph import plausible_nodes
 from stages.planning.planner import Graph
 from stages.planning.task_graph import prepare_graph
-
-CPU = torch.device("cpu")
+from tests.helpers import CPU
 
 
 def test_nodes_below_the_floor_are_left_out() -> None:

@@ -7,8 +7,7 @@ from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
 from stages.nets.load import load_cvae
 from stages.planning.context_ood import WARN_ABOVE, calibration_scale, score_context, training_contexts
-
-CPU = torch.device("cpu")
+from tests.helpers import CPU
 
 
 def test_the_scale_is_a_quantile_of_leave_one_out_nearest_distances() -> None:

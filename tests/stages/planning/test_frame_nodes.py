@@ -5,7 +5,6 @@ from __future__ import annotations
 import h5py
 import numpy as np
 import pytest
-import torch
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
@@ -15,6 +14,7 @@ from stages.data.collect import collect
 from stages.data.images import resize
 from stages.planning.frame_nodes import frame_nodes
 from stages.training.train_cpc import train_cpc
+from tests.helpers import CPU
 
 
 @pytest.fixture(scope="module")
@@ -51,8 +51,10 @@ def test_energy_model_trains_without_cvae_only_on_real_frames(arm_store: tuple[S
     store, dataset = arm_store
     config = preset_config(CpcConfig, "tiny", "arm", epochs=1, batches_per_epoch=2)
     assert config.hallucinated_negatives == 0 and config.plausibility_weight == 0.0
-    outcome = train_cpc(store, dataset, None, config, 0, torch.device("cpu"))
+    outcome = train_cpc(store, dataset, None, config, 0, CPU)
     assert set(outcome.info.inputs) == {"dataset"}
-    assert 0.0 <= outcome.info.summary["accuracy"] <= 1.0
+    again = train_cpc(store, dataset, None, config, 0, CPU, force=True)
+    assert not again.cached and "accuracy" in again.info.summary
+    assert again.info.summary == outcome.info.summary, "the same seed trains the same model"
     with pytest.raises(HtmError, match="without a CVAE"):
-        train_cpc(store, dataset, None, preset_config(CpcConfig, "tiny"), 0, torch.device("cpu"))
+        train_cpc(store, dataset, None, preset_config(CpcConfig, "tiny"), 0, CPU)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import mujoco
 import numpy as np
 import pytest
@@ -15,16 +13,9 @@ from stages.domains.arm.geometry import WALL_CENTRE, WALL_HALF, in_workspace, th
 from stages.domains.arm.scene import GRIPPER_BODIES
 from stages.domains.base import PlanScores
 from stages.domains.boxes import segment_hits_box
+from tests.helpers import NO_CONTEXT
 
-NO_CONTEXT = np.zeros(0, np.float32)
 WALL_END_X = WALL_CENTRE[0] + WALL_HALF[0]
-
-
-@pytest.fixture(scope="module")
-def arm() -> Iterator[ArmDomain]:
-    domain = ArmDomain()
-    yield domain
-    domain.close()
 
 
 def _movers(arm: ArmDomain) -> list[int]:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
 
@@ -13,25 +11,15 @@ from stages.domains.arm.domain import ArmDomain
 from stages.domains.arm.geometry import block_blocked
 from stages.domains.arm.moved import MIN_SHIFT_M, block_moved
 from stages.domains.arm.scores import blue_mask, locate
+from tests.helpers import NO_CONTEXT, render_states
 
-NO_CONTEXT = np.zeros(0, np.float32)
 HELD = [[0.2, 0.45, 0.2, 0.45], [-0.25, 0.75, -0.25, 0.75]]
 FREE = [[0.25, 0.75, -0.2, 0.45], [-0.3, 0.45, 0.1, 0.8]]
 
 
-def _render(states: list[list[float]]) -> np.ndarray:
-    arm = ArmDomain()
-    images = []
-    for state in states:
-        arm.reset(NO_CONTEXT, np.asarray(state, np.float32))
-        images.append(arm.render())
-    arm.close()
-    return np.stack(images)
-
-
 @pytest.fixture(scope="module")
-def frames() -> Iterator[np.ndarray]:
-    yield _render(HELD + FREE)
+def frames(arm: ArmDomain) -> np.ndarray:
+    return render_states(arm, NO_CONTEXT, HELD + FREE)
 
 
 @pytest.mark.parametrize("size", [64, 32])

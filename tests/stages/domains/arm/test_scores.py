@@ -2,30 +2,16 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
 
 from stages.domains.arm.domain import ArmDomain
 from stages.domains.arm.scores import check_plan, locate, pixel_to_table, score_plan, table_to_pixel
-
-NO_CONTEXT = np.zeros(0, np.float32)
-
-
-@pytest.fixture(scope="module")
-def arm() -> Iterator[ArmDomain]:
-    domain = ArmDomain()
-    yield domain
-    domain.close()
+from tests.helpers import NO_CONTEXT, render_states
 
 
 def _render(arm: ArmDomain, states: list[list[float]]) -> np.ndarray:
-    images = []
-    for state in states:
-        arm.reset(NO_CONTEXT, np.asarray(state, np.float32))
-        images.append(arm.render())
-    return np.stack(images)
+    return render_states(arm, NO_CONTEXT, states)
 
 
 def _held(x: float, y: float) -> list[float]:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
 
@@ -25,6 +23,7 @@ from stages.domains.insertion.geometry import (
     side_of_wall,
 )
 from stages.domains.insertion.shapes import TEST_CELL_COUNTS, TRAIN_CELL_COUNTS, sample_shape
+from tests.helpers import pure_colour
 
 PENETRATION_TOLERANCE = 1e-3
 """Soft contacts let a pushed cell sink this far into the wall at most (2% of a cell)."""
@@ -32,21 +31,9 @@ BAR = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [4, 0]])
 ELL = np.array([[0, 0], [1, 0], [2, 0], [2, 1]])
 
 
-@pytest.fixture(scope="module")
-def domain() -> Iterator[InsertionDomain]:
-    made = InsertionDomain()
-    yield made
-    made.close()
-
-
 def _blue(image: np.ndarray) -> np.ndarray:
     red, green, blue = (image[..., channel].astype(int) for channel in range(3))
     return (blue > 150) & (red < 80) & (green < 120)
-
-
-def _red(image: np.ndarray) -> np.ndarray:
-    red, green, blue = (image[..., channel].astype(int) for channel in range(3))
-    return (red > 150) & (green < 80) & (blue < 80)
 
 
 def test_context_vector_round_trips_the_cells() -> None:
@@ -60,9 +47,10 @@ def test_training_contexts_are_connected_passable_and_never_of_test_size(domain:
     rng = np.random.default_rng(0)
     counts = set()
     for _ in range(200):
-        cells = decode_shape(domain.sample_context(rng))
+        context = domain.sample_context(rng)
+        cells = decode_shape(context)
         counts.add(len(cells))
-        assert domain.context_from_json({"cells": cells.tolist()}) is not None
+        np.testing.assert_array_equal(domain.context_from_json({"cells": cells.tolist()}), context)
     assert counts == set(TRAIN_CELL_COUNTS)
 
 
@@ -163,7 +151,7 @@ def test_render_shows_the_shape_in_blue_and_the_wall_in_red(domain: InsertionDom
     image = domain.render()
     assert image.shape == (64, 64, 3) and image.dtype == np.uint8
     assert _blue(image).sum() == pytest.approx(len(ELL) * 16, rel=0.2)
-    assert _red(image).sum() > 100
+    assert pure_colour(image, 0).sum() > 100
     rows, cols = np.nonzero(_blue(image))
     centre = domain.world_to_pixel(pose[:2])
     assert np.abs(np.array([rows.mean(), cols.mean()]) - centre).max() < 1.0

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
 
@@ -13,13 +11,6 @@ from stages.domains.insertion.domain import InsertionDomain, encode_shape
 
 ELL = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [3, 1]])
 BLOCKY = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [2, 0], [2, 1]])
-
-
-@pytest.fixture(scope="module")
-def domain() -> Iterator[InsertionDomain]:
-    made = InsertionDomain()
-    yield made
-    made.close()
 
 
 def _render(domain: InsertionDomain, cells: np.ndarray, pose: list[float], size: int = 32) -> np.ndarray:

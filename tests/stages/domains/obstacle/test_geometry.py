@@ -7,9 +7,7 @@ import pytest
 from scipy import ndimage
 
 from stages.domains.obstacle import geometry as geo
-
-U_OPEN_LEFT = geo.chain_from_shape(np.array([-0.4, -0.4]), 0.0, np.full(3, 0.8), np.array([90.0, 90.0]))
-"""Joints (-0.4, -0.4), (0.4, -0.4), (0.4, 0.4), (-0.4, 0.4): a U whose mouth faces -x."""
+from tests.helpers import U_OPEN_LEFT
 
 
 def test_chain_from_shape_builds_the_joints() -> None:

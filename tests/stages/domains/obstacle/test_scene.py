@@ -10,7 +10,7 @@ import pytest
 from stages.domains import domain_names, domain_spec, make_domain
 from stages.domains.obstacle import geometry as geo
 from stages.domains.obstacle.domain import ObstacleDomain
-from tests.stages.domains.obstacle.test_geometry import U_OPEN_LEFT
+from tests.helpers import U_OPEN_LEFT, pure_colour
 
 U_JSON = {"joints_xy": [[-0.375, -0.375], [0.375, -0.375], [0.375, 0.375], [-0.375, 0.375]]}
 
@@ -21,12 +21,6 @@ def domain() -> Iterator[ObstacleDomain]:
     assert isinstance(made, ObstacleDomain)
     yield made
     made.close()
-
-
-def _colour(image: np.ndarray, channel: int) -> np.ndarray:
-    rgb = image.astype(int)
-    others = [c for c in range(3) if c != channel]
-    return (rgb[..., channel] > 150) & (rgb[..., others[0]] < 80) & (rgb[..., others[1]] < 80)
 
 
 def test_registered_with_the_paper_defaults() -> None:
@@ -98,13 +92,13 @@ def test_render_shows_the_block_where_it_is_and_the_context_without_it(domain: O
     domain.reset(U_OPEN_LEFT, np.array([0.9, -0.9], np.float32))
     image = domain.render()
     assert image.shape == (64, 64, 3) and image.dtype == np.uint8
-    rows, cols = np.nonzero(_colour(image, 1))
+    rows, cols = np.nonzero(pure_colour(image, 1))
     np.testing.assert_allclose(
         [rows.mean(), cols.mean()], domain.world_to_pixel(np.array([0.9, -0.9])), atol=1.0
     )
     context_image = domain.render_context()
-    assert not _colour(context_image, 1).any()
-    red = _colour(context_image, 0)
+    assert not pure_colour(context_image, 1).any()
+    red = pure_colour(context_image, 0)
     middle = np.round(domain.world_to_pixel(np.array([0.4, 0.0]))).astype(int)
     mouth = np.round(domain.world_to_pixel(np.array([-0.4, 0.0]))).astype(int)
     assert red[middle[0], middle[1]] and not red[mouth[0], mouth[1]]

@@ -12,7 +12,7 @@ from stages.data.tasks import held_out_task
 from stages.domains import make_domain
 from stages.domains.obstacle import geometry as geo
 from stages.domains.obstacle.tasks import MIN_TASK_DISTANCE, task_labels
-from tests.stages.domains.obstacle.test_geometry import U_OPEN_LEFT
+from tests.helpers import U_OPEN_LEFT
 
 
 @pytest.mark.parametrize(

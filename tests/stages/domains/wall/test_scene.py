@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
 
@@ -14,25 +12,9 @@ from stages.domains.wall.domain import WallDomain
 from stages.domains.wall.geometry import INFLATED_HALF, STATE_LIMIT, overlaps
 from stages.domains.wall.scores import geometry
 from stages.domains.wall.tasks import sample_task
+from tests.helpers import pure_colour
 
 CENTRE = np.array([0.0, 0.0], np.float32)
-
-
-@pytest.fixture(scope="module")
-def domain() -> Iterator[WallDomain]:
-    wall = WallDomain()
-    yield wall
-    wall.close()
-
-
-def _green(image: np.ndarray) -> np.ndarray:
-    red, green, blue = (image[..., channel].astype(int) for channel in range(3))
-    return (green > 150) & (red < 80) & (blue < 80)
-
-
-def _red(image: np.ndarray) -> np.ndarray:
-    red, green, blue = (image[..., channel].astype(int) for channel in range(3))
-    return (red > 150) & (green < 80) & (blue < 80)
 
 
 def test_registry_builds_wall_and_rejects_unknown_names() -> None:
@@ -120,17 +102,17 @@ def test_renders_show_block_only_in_render(domain: WallDomain) -> None:
     scene, context = domain.render(), domain.render_context()
     for image in (scene, context):
         assert image.shape == (64, 64, 3) and image.dtype == np.uint8
-        assert _red(image).sum() > 50
-    assert _green(scene).sum() > 50
-    assert _green(context).sum() == 0
-    assert _green(domain.render()).sum() == _green(scene).sum()
+        assert pure_colour(image, 0).sum() > 50
+    assert pure_colour(scene, 1).sum() > 50
+    assert pure_colour(context, 1).sum() == 0
+    assert pure_colour(domain.render(), 1).sum() == pure_colour(scene, 1).sum()
 
 
 @pytest.mark.parametrize("xy", [(-0.4, 0.3), (0.5, -0.55), (0.0, 0.6), (-0.63, -0.21)])
 def test_world_to_pixel_matches_rendered_block(domain: WallDomain, xy: tuple[float, float]) -> None:
     state = np.array(xy, np.float32)
     domain.reset(CENTRE, state)
-    rows, cols = np.nonzero(_green(domain.render()))
+    rows, cols = np.nonzero(pure_colour(domain.render(), 1))
     centroid = np.array([rows.mean(), cols.mean()])
     assert np.abs(centroid - domain.world_to_pixel(state)).max() < 1.0
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -15,13 +14,6 @@ from stages.domains.wall.stress import CORNER, CORRIDOR_X, NARROW_Y, STRATA, TAS
 from stages.domains.wall.tasks import is_blocked
 
 BLOCK_SIDE = 2 * (INFLATED_HALF[0] - WALL_HALF[0])
-
-
-@pytest.fixture(scope="module")
-def domain() -> Iterator[WallDomain]:
-    wall = WallDomain()
-    yield wall
-    wall.close()
 
 
 @pytest.fixture(scope="module")
