@@ -9,7 +9,7 @@ STORE ?= htm-store
 CONSTRAINTS := htmcli/constraints.txt
 export MUJOCO_GL ?= egl
 
-.PHONY: install test lint demo clean-store
+.PHONY: install test test-benchmarks lint demo clean-store
 
 $(VENV)/.installed: pyproject.toml Makefile $(CONSTRAINTS)
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -29,6 +29,9 @@ lint: install
 
 test: lint
 	$(PY) -m pytest
+
+test-benchmarks: install
+	$(PY) -m pytest -m benchmark_script
 
 demo: install
 	@$(VENV)/bin/htm run --domain wall --preset quick --store $(STORE) --json \

@@ -159,7 +159,7 @@ def shell(command: list[str], **env: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(command, cwd=REPO, capture_output=True, text=True, env=full_env, timeout=1200)
 
 
-@pytest.mark.slow
+@pytest.mark.benchmark_script
 def test_ablations_prints_one_table_row_per_variant(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     result = shell(["bash", "benchmarks/ablations.sh", str(store), "0", "tiny"])
@@ -172,7 +172,7 @@ def test_ablations_prints_one_table_row_per_variant(tiny_pipeline, tmp_path: Pat
         assert len(cells) == 7 and 0.0 <= float(cells[1]) <= 1.0, row
 
 
-@pytest.mark.slow
+@pytest.mark.benchmark_script
 def test_store_tidy_measures_the_store_before_and_after_gc(tmp_path: Path) -> None:
     store = tmp_path / "store"
     bin_dir = Path(sys.executable).parent

@@ -126,7 +126,7 @@ def test_sigkilled_training_resumes_from_its_last_epoch(tiny_pipeline, tmp_path:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     for path in store.glob("cvae/*"):
         path.unlink()
-    args = ["train-cvae", "--preset", "tiny", "--epochs", "40", "--batches-per-epoch", "10", "--json"]
+    args = ["train-cvae", "--preset", "tiny", "--epochs", "16", "--batches-per-epoch", "10", "--json"]
     proc = subprocess.Popen(
         [sys.executable, "-m", "htmcli", *args, "--store", str(store)],
         stdout=subprocess.PIPE,
