@@ -3,6 +3,8 @@ and episode outcomes scored again from the states an artifact stores."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import subprocess
 import sys
@@ -42,6 +44,29 @@ def htm(
     if store is not None:
         cmd += ["--store", str(store)]
     return subprocess.run(cmd, capture_output=True, text=True, env=full_env, timeout=300)
+
+
+def htm_in_process(*args: str, store: Path | None = None) -> subprocess.CompletedProcess[str]:
+    """`htm ARGS [--store STORE]` through the console entry point in this process, for the error paths that
+    exit before any work (no interpreter start-up per case); its exit code, stdout and stderr as `htm`'s."""
+    from htmcli.app import main
+
+    argv = ["htm", *args, *(["--store", str(store)] if store is not None else [])]
+    out, err = io.StringIO(), io.StringIO()
+    saved_argv, saved_debug = sys.argv, os.environ.pop("HTM_DEBUG", None)
+    code: int | str | None = 0
+    try:
+        sys.argv = argv
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            main()
+    except SystemExit as exit_:
+        code = exit_.code
+    finally:
+        sys.argv = saved_argv
+        if saved_debug is not None:
+            os.environ["HTM_DEBUG"] = saved_debug
+    returncode = code if isinstance(code, int) else (0 if code is None else 1)
+    return subprocess.CompletedProcess(argv, returncode, out.getvalue(), err.getvalue())
 
 
 def assert_one_line_error(result: subprocess.CompletedProcess[str], fragment: str) -> None:

@@ -11,7 +11,7 @@ import h5py
 import pytest
 from PIL import Image
 
-from tests.helpers import assert_one_line_error, htm, mean_success, scored_again, stored_tasks
+from tests.helpers import assert_one_line_error, htm, htm_in_process, mean_success, scored_again, stored_tasks
 
 METHODS = ("htm", "sptm", "vf-mse", "vf-green", "inverse")
 SCORES = ("success_rate", "final_distance", "fidelity", "feasibility", "completeness", "plan_seconds")
@@ -99,5 +99,5 @@ def test_five_methods_on_the_same_tasks_with_a_report(tiny_pipeline, tmp_path: P
 
 
 def test_unknown_method_is_one_line_error(tmp_path: Path) -> None:
-    result = htm("evaluate", "--methods", "htm,teleport", "--preset", "tiny", store=tmp_path)
+    result = htm_in_process("evaluate", "--methods", "htm,teleport", "--preset", "tiny", store=tmp_path)
     assert_one_line_error(result, "unknown method teleport")

@@ -15,7 +15,15 @@ from stages.data.tasks import read_tasks
 from stages.domains.insertion.domain import InsertionDomain, decode_shape
 from stages.domains.insertion.scores import blue_mask, cell_area_px
 from stages.domains.insertion.shapes import TRAIN_CELL_COUNTS, is_connected, is_passable
-from tests.helpers import assert_one_line_error, htm, mean_success, per_task_mean, scored_again, stored_tasks
+from tests.helpers import (
+    assert_one_line_error,
+    htm,
+    htm_in_process,
+    mean_success,
+    per_task_mean,
+    scored_again,
+    stored_tasks,
+)
 
 
 @pytest.fixture(scope="module")
@@ -120,5 +128,5 @@ def test_bad_insertion_tasks_are_one_line_errors(
     path = tmp_path / "task.json"
     path.write_text(json.dumps({**TASK, **GOOD_POSES, **change}))
     before = sorted(p.name for p in store.rglob("*.h5"))
-    assert_one_line_error(htm("execute", "--task", str(path), store=store), fragment)
+    assert_one_line_error(htm_in_process("execute", "--task", str(path), store=store), fragment)
     assert sorted(p.name for p in store.rglob("*.h5")) == before

@@ -16,7 +16,7 @@ from typer.main import get_command
 from typer.testing import CliRunner
 
 from htmcli.app import app
-from tests.helpers import assert_one_line_error, htm
+from tests.helpers import assert_one_line_error, htm, htm_in_process
 
 STAGE_COMMANDS = [
     "collect",
@@ -156,9 +156,9 @@ def test_bad_task_files(tmp_path: Path, tiny_pipeline) -> None:
     for name, (text, fragment) in cases.items():
         path = tmp_path / name
         path.write_text(text)
-        assert_one_line_error(htm("execute", "--task", str(path), store=store), fragment)
+        assert_one_line_error(htm_in_process("execute", "--task", str(path), store=store), fragment)
     assert_one_line_error(
-        htm("execute", "--task", str(tmp_path / "absent.json"), store=store), "does not exist"
+        htm_in_process("execute", "--task", str(tmp_path / "absent.json"), store=store), "does not exist"
     )
 
 
@@ -231,8 +231,10 @@ def test_ls_and_show_lineage(tiny_pipeline, tmp_path: Path) -> None:
 
 def test_bad_device_and_weight(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
-    assert_one_line_error(htm("train-inverse", "--device", "tpu", store=store), "unknown device")
-    assert_one_line_error(htm("build-graph", "--weight", "cosine", store=store), "unknown --weight")
+    assert_one_line_error(htm_in_process("train-inverse", "--device", "tpu", store=store), "unknown device")
+    assert_one_line_error(
+        htm_in_process("build-graph", "--weight", "cosine", store=store), "unknown --weight"
+    )
 
 
 def test_images_written_as_png_can_be_read_back(tmp_path: Path) -> None:
@@ -274,7 +276,7 @@ def test_bad_obstacle_task_files_get_one_line_errors(tmp_path: Path) -> None:
     for name, (text, fragment) in cases.items():
         path = tmp_path / name
         path.write_text(text)
-        assert_one_line_error(htm("execute", "--task", str(path), store=tmp_path / "s"), fragment)
+        assert_one_line_error(htm_in_process("execute", "--task", str(path), store=tmp_path / "s"), fragment)
 
 
 def test_a_context_unlike_the_training_contexts_is_warned_about(tiny_pipeline, tmp_path: Path) -> None:

@@ -11,15 +11,17 @@ from typer.testing import CliRunner
 from htmcli.app import app
 from stages.core.config import MemoryConfig
 from stages.core.field_help import field_help
-from tests.helpers import assert_one_line_error, htm
+from tests.helpers import assert_one_line_error, htm, htm_in_process
 
 
 def test_unknown_precision_is_one_line(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     assert_one_line_error(
-        htm("train-inverse", "--precision", "fp16", store=store), "unknown precision 'fp16'"
+        htm_in_process("train-inverse", "--precision", "fp16", store=store), "unknown precision 'fp16'"
     )
-    assert_one_line_error(htm("run", "--precision", "half", store=store), "choose one of auto, fp32, bf16")
+    assert_one_line_error(
+        htm_in_process("run", "--precision", "half", store=store), "choose one of auto, fp32, bf16"
+    )
 
 
 def test_no_workers_is_one_line(tmp_path: Path) -> None:
