@@ -10,15 +10,13 @@ import torch
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.core.config import NO_BUDGET, CvaeConfig, MemoryConfig
-from stages.core.precision import prepare, resolved
-from stages.core.runner import StageOutcome, Work, Writer, run_stage
+from stages.core.runner import StageOutcome
 from stages.core.specs import cvae_spec
-from stages.data.datasets import Frames, float_images, load_frames
-from stages.data.window import plan_window
+from stages.data.datasets import Frames, float_images
 from stages.nets.cvae import CVAE
 from stages.nets.factory import DECODERS, make_cvae
 from stages.nets.object_cvae import BACKGROUND_FRAMES, ObjectCVAE
-from stages.training.loop import model_writer, train_stage
+from stages.training.network_stage import NetworkRecipe, train_network
 
 
 def cvae_step(
@@ -62,6 +60,16 @@ def background_sample(frames: Frames, device: torch.device) -> torch.Tensor:
     return float_images(frames.contexts[np.sort(chosen)], device)
 
 
+def new_cvae(config: CvaeConfig, frames: Frames, device: torch.device) -> CVAE:
+    model = make_cvae(config.image_size, config.latent_dim, config.channels, config.decoder).to(device)
+    if isinstance(model, ObjectCVAE):
+        model.set_background(background_sample(frames, device))
+    return model
+
+
+CVAE_RECIPE = NetworkRecipe("train-cvae", cvae_spec, new_cvae, cvae_step, held_out_metrics)
+
+
 def train_cvae(
     store: Store,
     dataset: ArtifactInfo,
@@ -73,24 +81,4 @@ def train_cvae(
 ) -> StageOutcome:
     if config.decoder not in DECODERS:
         raise HtmError(f"unknown --decoder {config.decoder!r}; choose one of {', '.join(DECODERS)}")
-    config = resolved(config, device.type)
-    window = plan_window(dataset, config.image_size, memory)
-    spec = cvae_spec(dataset, config, seed, window)
-
-    def compute(work: Work) -> Writer:
-        frames = load_frames(dataset, config.image_size, window)
-        torch.manual_seed(seed)
-        model = make_cvae(config.image_size, config.latent_dim, config.channels, config.decoder).to(device)
-        if isinstance(model, ObjectCVAE):
-            model.set_background(background_sample(frames, device))
-        prepare(model, config.precision)
-        step = cvae_step(model, frames, config, device)
-        result = train_stage(model, step, config, seed, work, "train-cvae", frames.at_update)
-        work.summary = {
-            **held_out_metrics(model, frames, config, device),
-            "resumed_from_epoch": result.resumed_from_epoch,
-        }
-
-        return model_writer(model, result)
-
-    return run_stage(store, spec, compute, force=force)
+    return train_network(CVAE_RECIPE, store, dataset, config, seed, device, force, memory)
