@@ -33,6 +33,19 @@ def check_image_size(size: int, channels: tuple[int, ...]) -> None:
         )
 
 
+def check_encoder(config: CpcConfig | InverseConfig) -> None:
+    """The encoder is one the networks know; the keypoint trunk halves the image once, the other at every
+    layer."""
+    from stages.nets.keypoints import ENCODERS
+
+    if config.encoder not in ENCODERS:
+        raise HtmError(f"unknown --encoder {config.encoder!r}; choose one of {', '.join(ENCODERS)}")
+    if config.encoder == "conv":
+        check_image_size(config.image_size, config.channels)
+    elif config.image_size % 2:
+        raise HtmError(f"--image-size must be even for the keypoint encoder, not {config.image_size}")
+
+
 def check_positive(overrides: Overrides, name: str) -> None:
     """Checked by the command, not while parsing: a usage error anywhere on the line is reported first."""
     value = overrides[name]
@@ -98,7 +111,11 @@ CPC_OPTIONS = config_options(
 )
 
 
-@with_options(STAGE, (*CPC_OPTIONS, *MEMORY_OPTIONS))
+ENCODER_OPTIONS = (ConfigOption(CpcConfig, "encoder"), ConfigOption(CpcConfig, "keypoints", 1))
+"""The energy model's and the inverse model's choice of encoder (the two configs' fields read alike)."""
+
+
+@with_options(STAGE, (*CPC_OPTIONS, *ENCODER_OPTIONS, *MEMORY_OPTIONS))
 def train_cpc_command(
     dataset: DatasetRef = None, cvae: CvaeRef = None, *, overrides: Overrides, common: Common
 ) -> None:
@@ -119,7 +136,7 @@ def train_cpc_command(
     )
     if config.min_k > config.max_k:
         raise HtmError(f"--min-k ({config.min_k}) must not exceed --max-k ({config.max_k})")
-    check_image_size(config.image_size, config.channels)
+    check_encoder(config)
     from stages.training.train_cpc import train_cpc
 
     memory = memory_config(common, overrides)
@@ -132,6 +149,7 @@ def train_cpc_command(
     STAGE,
     (
         *config_options(InverseConfig, epochs=1, batches_per_epoch=1, max_k=1, image_size=8, action_bins=0),
+        *ENCODER_OPTIONS,
         *MEMORY_OPTIONS,
     ),
 )
@@ -141,7 +159,7 @@ def train_inverse_command(dataset: DatasetRef = None, *, overrides: Overrides, c
     if overrides.get("action_bins") == 1:
         raise HtmError("--action-bins must be 0 (regress the action) or at least 2")
     session, data, config = training_inputs(common, dataset, InverseConfig, overrides)
-    check_image_size(config.image_size, config.channels)
+    check_encoder(config)
     from stages.training.train_inverse import train_inverse
 
     memory = memory_config(common, overrides)

@@ -220,6 +220,22 @@ def test_arm_plan_check_plans_the_first_tasks_over_dataset_frames(
     assert sorted(p.name for p in tmp_path.glob("*.png")) == ["plan-000.png", "plan-001.png"]
 
 
+def test_energy_sensitivity_prints_the_figures_train_cpc_recorded(arm_store: Store, capsys) -> None:
+    energy_sensitivity = script("tools", "energy_sensitivity")
+    info = arm_store.resolve(None, "connectivity")
+    figures = energy_sensitivity.figures(info.path, None)
+    recorded = {name: v for name, v in info.summary.items() if name.startswith("sensitivity_")}
+    assert set(recorded) == {
+        "sensitivity_block",
+        "sensitivity_block_rank",
+        "sensitivity_hand",
+        "sensitivity_hand_rank",
+    }
+    assert {name: figures[name] for name in recorded} == recorded
+    dataset = arm_store.resolve(None, "dataset")
+    assert energy_sensitivity.figures(info.path, dataset.path)["dataset"] == dataset.id
+
+
 def test_failure_strips_draws_one_row_per_failed_task(arm_store: Store, tmp_path: Path) -> None:
     failure_strips = script("tools", "failure_strips")
     evaluation, out = newest_evaluation(arm_store), tmp_path / "failures.png"

@@ -57,6 +57,12 @@ class CpcConfig:
     """Size of the embedding z in the bilinear score log f(o, o') = z'^T W z."""
     channels: tuple[int, ...] = (32, 64, 128, 256)
     """Convolution widths, one stride-2 layer each."""
+    encoder: str = "conv"
+    """`conv`: stride-2 convolutions and a linear layer; `keypoints`: 3 x 3 convolutions that keep half the
+    image's side, a spatial softmax over `keypoints` learned maps and a head on their expected positions, for
+    a small object's position (the channels are then the trunk's widths)."""
+    keypoints: int = 32
+    """Feature maps of the `keypoints` encoder, each giving one (x, y)."""
     epochs: int = 20
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
     batches_per_epoch: int = 300
@@ -104,6 +110,12 @@ class InverseConfig:
     """Side in pixels of the images the networks see (the data is resized to it)."""
     channels: tuple[int, ...] = (32, 64, 128, 256)
     """Convolution widths, one stride-2 layer each."""
+    encoder: str = "conv"
+    """`conv`: stride-2 convolutions and a linear layer; `keypoints`: 3 x 3 convolutions that keep half the
+    image's side, a spatial softmax over `keypoints` learned maps and a head on their expected positions, for
+    a small object's position (the channels are then the trunk's widths)."""
+    keypoints: int = 32
+    """Feature maps of the `keypoints` encoder, each giving one (x, y)."""
     epochs: int = 10
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
     batches_per_epoch: int = 300

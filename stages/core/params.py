@@ -14,6 +14,8 @@ KEYLESS: dict[str, Any] = {
     "action_bins": 0,
     "altered_negatives": 0,
     "balanced_anchors": False,
+    "encoder": "conv",
+    "keypoints": 32,
 }
 """Settings left out of cache keys at these values (see `as_params`)."""
 

@@ -66,6 +66,11 @@ class DomainSpec:
     """Copies of uint8 (N, h, w, 3) frames changed in a way that a few steps cannot undo (insertion: the
     shape turned in place; arm: the block moved), for the energy model's `altered_negatives`; None for a
     domain without them."""
+    sensitivity_copies: Mapping[str, Callable[[np.ndarray, np.random.Generator], np.ndarray]] = field(
+        default_factory=dict
+    )
+    """Per name, copies of uint8 (N, h, w, 3) frames that differ from them in one thing only (arm: `block`
+    and `hand` moved), among which `train-cpc` ranks a true successor (`sensitivity_<name>`)."""
     anchor_strata: Callable[[np.ndarray], np.ndarray] | None = None
     """Integer labels of states (..., state_dim) by kind of frame (arm: 0 block held, 1 lying free), from
     which the energy model's `balanced_anchors` draws equally; None for a domain without them."""

@@ -8,16 +8,31 @@ import torch
 from torch import nn
 
 from stages.nets.cvae import CVAE
+from stages.nets.keypoints import ENCODERS, KeypointEncoder
 from stages.nets.layers import ConvEncoder
 
 
 class Connectivity(nn.Module):
     """The CPC energy model: z = g(o, c) and log f(o -> o') = z'^T W z."""
 
-    def __init__(self, image_size: int, z_dim: int, channels: tuple[int, ...]) -> None:
+    def __init__(
+        self,
+        image_size: int,
+        z_dim: int,
+        channels: tuple[int, ...],
+        encoder: str = "conv",
+        keypoints: int = 32,
+    ) -> None:
         super().__init__()
         self.hparams: dict[str, Any] = {"image_size": image_size, "z_dim": z_dim, "channels": list(channels)}
-        self.encoder = ConvEncoder(6, image_size, channels, z_dim)
+        self.encoder: nn.Module
+        if encoder == "keypoints":
+            self.hparams |= {"encoder": encoder, "keypoints": keypoints}
+            self.encoder = KeypointEncoder(6, channels, keypoints, z_dim)
+        elif encoder == "conv":
+            self.encoder = ConvEncoder(6, image_size, channels, z_dim)
+        else:
+            raise ValueError(f"unknown encoder {encoder!r}; choose one of {', '.join(ENCODERS)}")
         self.W = nn.Parameter(torch.eye(z_dim) + 0.01 * torch.randn(z_dim, z_dim))
         self.plausibility_head = nn.Sequential(nn.Linear(z_dim, 64), nn.LeakyReLU(0.2), nn.Linear(64, 1))
         self.plausibility_floor: torch.Tensor
@@ -35,5 +50,8 @@ class Connectivity(nn.Module):
         return self.plausibility_head(z).squeeze(-1)
 
     def init_encoder_from(self, cvae: CVAE) -> None:
-        """Copy the CVAE posterior's convolutions (the same (o, c) input and widths) into the encoder."""
+        """Copy the CVAE posterior's convolutions (the same (o, c) input and widths) into the encoder; a
+        keypoint encoder, whose trunk has another shape, keeps its own start."""
+        if not isinstance(self.encoder, ConvEncoder):
+            return
         self.encoder.trunk.load_state_dict(cvae.posterior.trunk.state_dict())

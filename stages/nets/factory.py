@@ -31,7 +31,13 @@ def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
             hparams["image_size"], hparams["latent_dim"], channels, hparams.get("decoder", "paint")
         )
     if kind in ("connectivity", "classifier"):
-        return Connectivity(hparams["image_size"], hparams["z_dim"], channels)
+        return Connectivity(
+            hparams["image_size"],
+            hparams["z_dim"],
+            channels,
+            hparams.get("encoder", "conv"),
+            hparams.get("keypoints", 32),
+        )
     if kind == "inverse":
         return InverseModel(
             hparams["image_size"],
@@ -39,6 +45,8 @@ def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
             hparams["action_dim"],
             hparams["action_bound"],
             hparams.get("bins", 0),
+            hparams.get("encoder", "conv"),
+            hparams.get("keypoints", 32),
         )
     if kind == "video":
         from stages.nets.video import VideoPredictor

@@ -7,18 +7,29 @@ from typing import Any
 import torch
 from torch import nn
 
+from stages.nets.keypoints import ENCODERS, KeypointEncoder
 from stages.nets.layers import conv_trunk, trunk_features
+
+HIDDEN = 256
 
 
 class InverseModel(nn.Module):
     """a = pi(o, o_target, c), bounded to the domain's action range.
 
     With ``bins`` the head scores that many evenly spaced values of each action dimension and the model
-    acts on the most likely one; without, it outputs the action itself.
+    acts on the most likely one; without, it outputs the action itself. The `keypoints` encoder sees the
+    three images through a spatial softmax (`stages.nets.keypoints`) instead of stride-2 convolutions.
     """
 
     def __init__(
-        self, image_size: int, channels: tuple[int, ...], action_dim: int, action_bound: float, bins: int = 0
+        self,
+        image_size: int,
+        channels: tuple[int, ...],
+        action_dim: int,
+        action_bound: float,
+        bins: int = 0,
+        encoder: str = "conv",
+        keypoints: int = 32,
     ) -> None:
         super().__init__()
         self.hparams: dict[str, Any] = {
@@ -27,12 +38,13 @@ class InverseModel(nn.Module):
             "action_dim": action_dim,
             "action_bound": action_bound,
             **({"bins": bins} if bins else {}),
+            **({"encoder": encoder, "keypoints": keypoints} if encoder != "conv" else {}),
         }
-        self.trunk = conv_trunk(9, channels)
+        self.trunk, features = _trunk(image_size, channels, encoder, keypoints)
         self.head = nn.Sequential(
-            nn.Linear(trunk_features(image_size, channels), 256),
+            nn.Linear(features, HIDDEN),
             nn.LeakyReLU(0.2),
-            nn.Linear(256, action_dim * max(bins, 1)),
+            nn.Linear(HIDDEN, action_dim * max(bins, 1)),
         )
         self.action_bound, self.action_dim, self.bins = action_bound, action_dim, bins
         self.values: torch.Tensor
@@ -55,3 +67,12 @@ class InverseModel(nn.Module):
         """Index of the value nearest to each action component."""
         step = 2 * self.action_bound / (self.bins - 1)
         return ((actions + self.action_bound) / step).round().long().clamp(0, self.bins - 1)
+
+
+def _trunk(image_size: int, channels: tuple[int, ...], encoder: str, keypoints: int) -> tuple[nn.Module, int]:
+    """The network that turns (o, o_target, c) into features, and how many it gives."""
+    if encoder == "keypoints":
+        return KeypointEncoder(9, channels, keypoints, HIDDEN), HIDDEN
+    if encoder == "conv":
+        return conv_trunk(9, channels), trunk_features(image_size, channels)
+    raise ValueError(f"unknown encoder {encoder!r}; choose one of {', '.join(ENCODERS)}")

@@ -12,6 +12,7 @@ from stages.core.runner import StageOutcome, Work, Writer, run_stage
 from stages.core.specs import cpc_spec
 from stages.data.datasets import load_frames
 from stages.data.window import plan_window
+from stages.domains import domain_spec
 from stages.nets.connectivity import Connectivity
 from stages.nets.load import load_cvae
 from stages.training.anchors import balanced_anchors
@@ -19,6 +20,7 @@ from stages.training.cpc_banks import make_banks
 from stages.training.cpc_checks import check_steps_ahead, check_without_cvae, domain_alteration, domain_strata
 from stages.training.cpc_eval import held_out_accuracy, set_plausibility_floor
 from stages.training.cpc_losses import cpc_step
+from stages.training.cpc_sensitivity import sensitivity
 from stages.training.loop import model_writer, train_stage
 
 
@@ -51,7 +53,9 @@ def train_cpc(
                 "train both at the same size"
             )
         torch.manual_seed(seed)
-        model = Connectivity(config.image_size, config.z_dim, config.channels).to(device)
+        model = Connectivity(
+            config.image_size, config.z_dim, config.channels, config.encoder, config.keypoints
+        ).to(device)
         if cvae is not None and config.init_from_cvae and tuple(cvae.hparams["channels"]) == config.channels:
             model.init_encoder_from(cvae)
         prepare(model, config.precision)
@@ -70,6 +74,7 @@ def train_cpc(
         if alter is not None:
             with_altered = held_out_accuracy(model, frames, negatives, config, device, alter)
             work.summary["accuracy_with_altered"] = round(with_altered, 4)
+        work.summary |= sensitivity(model, frames, config, domain_spec(dataset.domain).sensitivity_copies)
         if plausibility_banks is not None:
             work.summary |= set_plausibility_floor(
                 model, frames, plausibility_banks, config.plausibility_quantile

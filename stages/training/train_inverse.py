@@ -67,7 +67,13 @@ def held_out_error(
 def new_inverse_model(config: InverseConfig, frames: Frames, device: torch.device) -> InverseModel:
     meta = frames.metadata
     model = InverseModel(
-        config.image_size, config.channels, meta["action_dim"], meta["action_bound"], config.action_bins
+        config.image_size,
+        config.channels,
+        meta["action_dim"],
+        meta["action_bound"],
+        config.action_bins,
+        config.encoder,
+        config.keypoints,
     )
     return model.to(device)
 

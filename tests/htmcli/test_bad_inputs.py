@@ -71,6 +71,15 @@ CASES: dict[str, tuple[object, str]] = {
         lambda i: ["train-cvae", "--preset", "tiny", "--decoder", "warp"],
         "unknown --decoder 'warp'; choose one of paint, object",
     ),
+    "unknown encoder": (
+        lambda i: ["train-cpc", "--preset", "tiny", "--encoder", "dense"],
+        "unknown --encoder 'dense'; choose one of conv, keypoints",
+    ),
+    "odd image size for keypoints": (
+        lambda i: ["train-inverse", "--preset", "tiny", "--encoder", "keypoints", "--image-size", "15"],
+        "--image-size must be even for the keypoint encoder, not 15",
+    ),
+    "zero keypoints": (lambda i: ["train-cpc", "--keypoints", "0"], "--keypoints must be at least 1"),
     "one action bin": (
         lambda i: ["train-inverse", "--preset", "tiny", "--action-bins", "1"],
         "--action-bins must be 0 (regress the action) or at least 2",

@@ -44,6 +44,13 @@ def _block_moved(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return block_moved(images, rng)
 
 
+def _hand_moved(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """`moved.hand_moved`, imported when first used, as `_block_moved`."""
+    from stages.domains.arm.moved import hand_moved
+
+    return hand_moved(images, rng)
+
+
 def holds_block(states: np.ndarray) -> np.ndarray:
     """Per state (..., 4): is the block within the grasp radius of the hand (the grasp rule makes that
     the same as held)."""
@@ -68,6 +75,7 @@ SPEC = DomainSpec(
     replan_every=100,
     nodes_from_frames=True,
     altered=_block_moved,
+    sensitivity_copies={"block": _block_moved, "hand": _hand_moved},
     anchor_strata=_block_free,
     data_revision=1,
     presets={

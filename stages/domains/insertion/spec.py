@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from stages.core.config import CollectConfig, CvaeConfig, InverseConfig
 from stages.domains.base import DomainSpec
+from stages.domains.insertion.scores import blue_mask
 from stages.domains.insertion.shapes import MAX_CELLS
 from stages.domains.insertion.turned import turned_in_place
+from stages.domains.moved_pixels import shifted_far
 
 CONTEXT_DIM = 1 + 2 * MAX_CELLS
 """A shape as a vector: its cell count, then the (x, y) of each cell, zero-padded."""
@@ -17,6 +21,12 @@ moves and turns the context's own agent instead of painting one."""
 _TURNING_INVERSE = {"max_k": 24, "epochs": 40}
 """A step turns the shape by at most 0.08 rad, which the networks' 32 pixels hardly show: the inverse model
 learns to turn from targets up to 24 steps ahead, and needs ten times the shared preset's updates to."""
+
+
+def _shape_moved(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Frames with the blue shape moved a quarter of the table or more, unturned."""
+    return shifted_far(images, blue_mask, rng)
+
 
 SPEC = DomainSpec(
     name="insertion",
@@ -30,6 +40,7 @@ SPEC = DomainSpec(
     replan_every=80,
     data_revision=1,
     altered=turned_in_place,
+    sensitivity_copies={"turned": turned_in_place, "moved": _shape_moved},
     presets={
         "tiny": {CvaeConfig: _OBJECT_DECODER},
         "quick": {

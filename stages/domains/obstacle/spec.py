@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from stages.core.config import CollectConfig, HallucinateConfig
 from stages.domains.base import DomainSpec
+from stages.domains.moved_pixels import green_moved
 
 SPEC = DomainSpec(
     name="obstacle",
@@ -15,6 +16,7 @@ SPEC = DomainSpec(
     image_size=64,
     success_threshold=0.75,
     max_steps=400,
+    sensitivity_copies={"agent": green_moved},
     replan_every=80,
     tight_threshold=0.25,
     presets={

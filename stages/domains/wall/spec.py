@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from stages.domains.base import DomainSpec
+from stages.domains.moved_pixels import green_moved
 
 SPEC = DomainSpec(
     name="wall",
@@ -13,5 +14,6 @@ SPEC = DomainSpec(
     image_size=64,
     success_threshold=0.24,
     max_steps=500,
+    sensitivity_copies={"agent": green_moved},
     replan_every=200,
 )

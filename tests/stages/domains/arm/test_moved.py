@@ -9,8 +9,8 @@ from stages.data.images import resize
 from stages.domains import domain_spec
 from stages.domains.arm.domain import ArmDomain
 from stages.domains.arm.geometry import block_blocked
-from stages.domains.arm.moved import MIN_SHIFT_M, block_moved
-from stages.domains.arm.scores import blue_mask, locate
+from stages.domains.arm.moved import MIN_SHIFT_M, block_moved, hand_moved
+from stages.domains.arm.scores import blue_mask, green_mask, locate
 from tests.helpers import NO_CONTEXT, render_states
 
 HELD = [[0.2, 0.45, 0.2, 0.45], [-0.25, 0.75, -0.25, 0.75]]
@@ -59,3 +59,22 @@ def test_the_arm_spec_alters_frames_by_moving_the_block(frames: np.ndarray) -> N
     assert altered is not None
     expected = block_moved(frames, np.random.default_rng(5))
     assert np.array_equal(altered(frames, np.random.default_rng(5)), expected)
+
+
+@pytest.mark.parametrize("size", [64, 32])
+def test_the_hand_moves_and_the_block_stays(frames: np.ndarray, size: int) -> None:
+    images = resize(frames, size) if size != frames.shape[1] else frames
+    moved = hand_moved(images, np.random.default_rng(1))
+    for before, after in zip(images, moved, strict=True):
+        seen, changed = locate(before), locate(after)
+        assert seen.hand is not None and changed.hand is not None
+        assert np.hypot(*(changed.hand - seen.hand)) > 0.1
+        block = green_mask(before)
+        assert np.array_equal(before[block], after[block])
+
+
+def test_the_arm_spec_ranks_successors_against_the_block_and_the_hand_moved(frames: np.ndarray) -> None:
+    copies = domain_spec("arm").sensitivity_copies
+    assert set(copies) == {"block", "hand"}
+    expected = hand_moved(frames, np.random.default_rng(2))
+    assert np.array_equal(copies["hand"](frames, np.random.default_rng(2)), expected)
