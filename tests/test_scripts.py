@@ -121,6 +121,15 @@ def test_throughput_times_every_part(capsys) -> None:
     assert collect and int(collect[2]) == config.n_trajectories * (config.trajectory_length + 1)
 
 
+def test_encoder_cost_prints_a_row_per_encoder_with_the_first_as_reference(capsys) -> None:
+    encoder_cost = script("benchmarks", "encoder_cost")
+    assert encoder_cost.main(["--image-sizes", "16", "--batch", "4", "--repeats", "1"]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()[1:]]
+    assert [row[1] for row in rows] == ["conv", "keypoints"] and all(row[0] == "16" for row in rows)
+    assert float(rows[0][4]) == 1.0 and float(rows[0][6]) == 1.0
+    assert all(float(row[3]) > 0 and float(row[5]) > 0 for row in rows)
+
+
 def test_peak_memory_measures_collection_and_training_with_and_without_a_budget(capsys) -> None:
     peak_memory = script("benchmarks", "peak_memory")
     config = preset_config(CollectConfig, "tiny", "wall")

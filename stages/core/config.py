@@ -60,9 +60,12 @@ class CpcConfig:
     encoder: str = "conv"
     """`conv`: stride-2 convolutions and a linear layer; `keypoints`: 3 x 3 convolutions that keep half the
     image's side, a spatial softmax over `keypoints` learned maps and a head on their expected positions, for
-    a small object's position (the channels are then the trunk's widths)."""
+    a small object's position."""
     keypoints: int = 32
     """Feature maps of the `keypoints` encoder, each giving one (x, y)."""
+    keypoint_channels: tuple[int, ...] = (16, 32, 32)
+    """Widths of the `keypoints` encoder's 3 x 3 convolutions (only the second has stride 2); about the
+    arithmetic of the stride-2 trunk of (32, 64, 128) at 32 pixels."""
     epochs: int = 20
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
     batches_per_epoch: int = 300
@@ -113,9 +116,12 @@ class InverseConfig:
     encoder: str = "conv"
     """`conv`: stride-2 convolutions and a linear layer; `keypoints`: 3 x 3 convolutions that keep half the
     image's side, a spatial softmax over `keypoints` learned maps and a head on their expected positions, for
-    a small object's position (the channels are then the trunk's widths)."""
+    a small object's position."""
     keypoints: int = 32
     """Feature maps of the `keypoints` encoder, each giving one (x, y)."""
+    keypoint_channels: tuple[int, ...] = (16, 32, 32)
+    """Widths of the `keypoints` encoder's 3 x 3 convolutions (only the second has stride 2); about the
+    arithmetic of the stride-2 trunk of (32, 64, 128) at 32 pixels."""
     epochs: int = 10
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
     batches_per_epoch: int = 300
@@ -272,3 +278,8 @@ class ExecuteConfig:
 class EvaluateConfig:
     n_tasks: int = 20
     """Held-out test tasks to run (the first n of the domain's test split)."""
+
+
+def encoder_channels(config: CpcConfig | InverseConfig) -> tuple[int, ...]:
+    """The widths of the convolutions of the encoder the config chooses."""
+    return config.keypoint_channels if config.encoder == "keypoints" else config.channels

@@ -16,6 +16,7 @@ KEYLESS: dict[str, Any] = {
     "balanced_anchors": False,
     "encoder": "conv",
     "keypoints": 32,
+    "keypoint_channels": [16, 32, 32],
 }
 """Settings left out of cache keys at these values (see `as_params`)."""
 

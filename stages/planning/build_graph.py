@@ -1,4 +1,6 @@
-"""`htm build-graph`: embed every node once and score all N x N transitions as one matrix product."""
+"""`htm build-graph`: embed every node once and keep the plausible ones. The N x N log scores are one
+matrix product of the stored embeddings, recomputed where the graph is loaded (`planner.Graph.load`)
+instead of stored: at 2,000 nodes they would be 16 MB of every graph, the embeddings 0.25 MB."""
 
 from __future__ import annotations
 
@@ -14,9 +16,8 @@ from stages.core.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 from stages.nets.connectivity import Connectivity
 from stages.nets.layers import to_tensor
 from stages.nets.load import load_connectivity
-from stages.planning.search import edge_weights
 
-VERSION = 2
+VERSION = 3
 EMBED_BATCH = 512
 MIN_NODES = 2
 
@@ -79,16 +80,12 @@ def build_graph(
         plausibility = model.plausibility(z)
         kept = plausible_nodes(plausibility, model.plausibility_floor, config.reject_implausible)
         z = z[kept]
-        log_scores = model.log_scores(z, z).cpu().numpy()
-        weights = edge_weights(log_scores, config.weight)
         work.summary = {"nodes": len(kept), "rejected": len(images) - len(kept), "weight": config.weight}
 
         def write(f: h5py.File) -> None:
             write_array(f, "kept", kept.cpu().numpy())
             write_array(f, "plausibility", plausibility.cpu().numpy())
             write_array(f, "embeddings", z.cpu().numpy())
-            write_array(f, "log_scores", log_scores, compress=False)  # every plan reads it
-            write_array(f, "weights", weights)
 
         return write
 

@@ -28,13 +28,17 @@ class Graph:
     log_scores: np.ndarray
 
     @classmethod
-    def load(cls, graph_info: ArtifactInfo, nodes_info: ArtifactInfo, device: torch.device) -> Graph:
+    @torch.no_grad()
+    def load(
+        cls, graph_info: ArtifactInfo, nodes_info: ArtifactInfo, model: Connectivity, device: torch.device
+    ) -> Graph:
+        """The graph's nodes and embeddings, and their pairwise log scores by `model` (the graph's
+        connectivity model), computed as `build-graph` computed them before they were left out of it."""
         images, context = read_nodes(nodes_info)
         with h5py.File(graph_info.path, "r") as f:
             z = torch.from_numpy(f["embeddings"][()]).to(device)
-            log_scores = f["log_scores"][()]
             kept = f["kept"][()]
-        return cls(images[kept], context, z, log_scores)
+        return cls(images[kept], context, z, model.log_scores(z, z).cpu().numpy())
 
 
 @dataclass(frozen=True)
@@ -111,4 +115,4 @@ def make_planner(
 ) -> Planner:
     model = load_connectivity(connectivity_info, device)
     weight = graph.params["weight"]
-    return Planner(Graph.load(graph, nodes, device), model, weight, config, device)
+    return Planner(Graph.load(graph, nodes, model, device), model, weight, config, device)

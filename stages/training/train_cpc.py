@@ -6,7 +6,7 @@ import torch
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
-from stages.core.config import NO_BUDGET, CpcConfig, MemoryConfig
+from stages.core.config import NO_BUDGET, CpcConfig, MemoryConfig, encoder_channels
 from stages.core.precision import autocast, prepare, resolved
 from stages.core.runner import StageOutcome, Work, Writer, run_stage
 from stages.core.specs import cpc_spec
@@ -54,7 +54,7 @@ def train_cpc(
             )
         torch.manual_seed(seed)
         model = Connectivity(
-            config.image_size, config.z_dim, config.channels, config.encoder, config.keypoints
+            config.image_size, config.z_dim, encoder_channels(config), config.encoder, config.keypoints
         ).to(device)
         if cvae is not None and config.init_from_cvae and tuple(cvae.hparams["channels"]) == config.channels:
             model.init_encoder_from(cvae)

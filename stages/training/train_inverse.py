@@ -9,7 +9,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from stages.core.config import InverseConfig
+from stages.core.config import InverseConfig, encoder_channels
 from stages.core.specs import inverse_spec
 from stages.data.datasets import Frames, float_images
 from stages.nets.inverse import InverseModel
@@ -68,7 +68,7 @@ def new_inverse_model(config: InverseConfig, frames: Frames, device: torch.devic
     meta = frames.metadata
     model = InverseModel(
         config.image_size,
-        config.channels,
+        encoder_channels(config),
         meta["action_dim"],
         meta["action_bound"],
         config.action_bins,

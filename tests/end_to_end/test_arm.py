@@ -55,7 +55,7 @@ def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Pat
     graph = json.loads(built.stdout)
     assert graph["kind"] == "graph" and graph["nodes"] == 30
     with h5py.File(graph["artifact"], "r") as f:
-        assert f["weights"].shape == (30, 30)
+        assert f["embeddings"].shape[0] == 30
     other = json.loads(
         htm("build-graph", "--frames", dataset, "--count", "30", "--seed", "2", "--json", store=store).stdout
     )

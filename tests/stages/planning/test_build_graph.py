@@ -49,10 +49,19 @@ def test_graph_holds_only_the_kept_nodes(tiny_pipeline, tmp_path: Path) -> None:
         CPU,
     )
     with h5py.File(graph.info.path, "r") as f:
-        kept, plausibility, log_scores = f["kept"][()], f["plausibility"][()], f["log_scores"][()]
+        kept, plausibility, z = f["kept"][()], f["plausibility"][()], f["embeddings"][()]
+        assert set(f) == {"kept", "plausibility", "embeddings"}
     assert len(plausibility) == hallucinate_config.n_samples
     expected = np.nonzero(plausibility >= floor)[0]
     assert kept.tolist() == (expected.tolist() if len(expected) >= 2 else list(range(len(plausibility))))
-    assert log_scores.shape == (len(kept), len(kept))
-    loaded = Graph.load(graph.info, nodes.info, CPU)
+    model = load_connectivity(tiny_pipeline.connectivity, CPU)
+    loaded = Graph.load(graph.info, nodes.info, model, CPU)
     assert len(loaded.images) == len(loaded.embeddings) == len(kept)
+    with torch.no_grad():
+        images = torch.from_numpy(loaded.images).permute(0, 3, 1, 2).float() / 255
+        context = torch.from_numpy(loaded.context).permute(2, 0, 1).float()[None] / 255
+        direct = model.embed(images, context.expand(len(images), -1, -1, -1))
+        expected_scores = (direct @ model.W.T) @ direct.T
+    assert torch.allclose(torch.from_numpy(z), direct, atol=1e-5)
+    assert loaded.log_scores.shape == (len(kept), len(kept))
+    assert np.allclose(loaded.log_scores, expected_scores.numpy(), atol=1e-3)
