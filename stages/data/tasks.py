@@ -109,6 +109,10 @@ def task_from_json(data: Any, where: str) -> Task:
         problem = domain.validate_state(context, state)
         if problem:
             raise HtmError(f"{where}: the {role} state is invalid: {problem}")
+    task_problem = getattr(domain, "validate_task", None)
+    problem = task_problem(context, start, goal) if task_problem is not None else None
+    if problem:
+        raise HtmError(f"{where}: {problem}")
     for warning in domain.context_warnings(context):
         progress.warn(f"{where}: {warning}")
     domain.close()

@@ -1,0 +1,39 @@
+"""Maze facts and defaults: PointMaze's ball on a 7 x 7-cell grid, forces in [-1, 1]^2 held for 10 of its
+steps (0.1 s, at most 0.53 m of travel), success within 0.45 of the goal, 150 steps per task."""
+
+from __future__ import annotations
+
+from stages.core.config import CollectConfig, ExecuteConfig
+from stages.domains.base import DomainSpec
+from stages.domains.maze.layout import GRID
+
+GOAL_RADIUS = 0.45
+"""PointMaze's own success rule: the ball's centre within this distance of the goal (its
+`compute_terminated` on an episodic task); a test checks that the two agree."""
+ACTION_REPEAT = 10
+"""PointMaze steps (0.01 s each) per domain step: at its speed limit of 5 m/s the ball moves 0.05 m a step,
+half a pixel of a 64-pixel image of the maze, too little for consecutive frames to differ."""
+MAX_STEP = 0.53
+"""Longest distance the ball travels in one domain step: PointMaze clips its speed to 5 m/s before each
+of its steps, and a full force adds 0.24 m/s within one, so 5.23 m/s for 0.1 s."""
+
+SPEC = DomainSpec(
+    name="maze",
+    action_dim=2,
+    action_bound=1.0,
+    context_dim=2 + GRID * GRID,
+    state_dim=4,
+    image_size=64,
+    success_threshold=GOAL_RADIUS,
+    max_steps=150,
+    replan_every=30,
+    presets={
+        "tiny": {
+            CollectConfig: {"n_contexts": 4, "n_trajectories": 4, "trajectory_length": 10},
+            ExecuteConfig: {"max_steps": 20, "replan_every": 10},
+        },
+        "quick": {
+            CollectConfig: {"n_contexts": 80, "n_trajectories": 20, "trajectory_length": 25},
+        },
+    },
+)
