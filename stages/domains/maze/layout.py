@@ -105,7 +105,7 @@ def cell_of(maze_map: np.ndarray, xy: np.ndarray) -> Cell | None:
 
 def wall_clearance(maze_map: np.ndarray, xy: np.ndarray) -> float:
     """Distance from the point to the nearest wall cell (0 inside one; inf without walls)."""
-    centres = np.array([cell_centre(maze_map, cell) for cell in np.argwhere(maze_map == WALL)])
+    centres = np.array([cell_centre(maze_map, (int(i), int(j))) for i, j in np.argwhere(maze_map == WALL)])
     if len(centres) == 0:
         return float("inf")
     gaps = np.maximum(np.abs(np.asarray(xy, np.float64) - centres) - 0.5, 0.0)

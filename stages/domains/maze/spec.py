@@ -1,5 +1,5 @@
 """Maze facts and defaults: PointMaze's ball on a 7 x 7-cell grid, forces in [-1, 1]^2 held for 10 of its
-steps (0.1 s, at most 0.53 m of travel), success within 0.45 of the goal, 150 steps per task."""
+steps (0.1 s, at most 0.75 m of travel), success within 0.45 of the goal, 150 steps per task."""
 
 from __future__ import annotations
 
@@ -13,9 +13,10 @@ GOAL_RADIUS = 0.45
 ACTION_REPEAT = 10
 """PointMaze steps (0.01 s each) per domain step: at its speed limit of 5 m/s the ball moves 0.05 m a step,
 half a pixel of a 64-pixel image of the maze, too little for consecutive frames to differ."""
-MAX_STEP = 0.53
-"""Longest distance the ball travels in one domain step: PointMaze clips its speed to 5 m/s before each
-of its steps, and a full force adds 0.24 m/s within one, so 5.23 m/s for 0.1 s."""
+MAX_STEP = 0.75
+"""Longest distance the ball travels in one domain step: PointMaze clips each velocity component to 5 m/s
+before each of its steps and a full force adds 0.24 m/s within one, so 5.23 m/s per axis for 0.1 s, and
+the square root of 2 times that along a diagonal."""
 
 SPEC = DomainSpec(
     name="maze",
