@@ -6,6 +6,7 @@ from __future__ import annotations
 from stages.core.config import CollectConfig, ExecuteConfig
 from stages.domains.base import DomainSpec
 from stages.domains.maze.layout import GRID
+from stages.domains.moved_pixels import green_moved
 
 GOAL_RADIUS = 0.45
 """PointMaze's own success rule: the ball's centre within this distance of the goal (its
@@ -28,6 +29,7 @@ SPEC = DomainSpec(
     success_threshold=GOAL_RADIUS,
     max_steps=150,
     replan_every=30,
+    sensitivity_copies={"ball": green_moved},
     presets={
         "tiny": {
             CollectConfig: {"n_contexts": 4, "n_trajectories": 4, "trajectory_length": 10},

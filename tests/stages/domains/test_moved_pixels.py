@@ -48,10 +48,11 @@ def test_what_lies_in_front_stays() -> None:
     assert tuple(moved[11, 11]) == (200, 30, 30)
 
 
-@pytest.mark.parametrize("name", ["wall", "obstacle"])
-def test_the_green_block_domains_rank_against_the_agent_moved(name: str) -> None:
+@pytest.mark.parametrize("name", ["wall", "obstacle", "maze"])
+def test_the_green_agent_domains_rank_against_the_agent_moved(name: str) -> None:
     images = np.stack([scene_with_block(5, 5), scene_with_block(20, 8)])
     copies = domain_spec(name).sensitivity_copies
-    assert set(copies) == {"agent"}
+    (agent,) = copies
+    assert agent == ("ball" if name == "maze" else "agent")
     expected = green_moved(images, np.random.default_rng(4))
-    assert np.array_equal(copies["agent"](images, np.random.default_rng(4)), expected)
+    assert np.array_equal(copies[agent](images, np.random.default_rng(4)), expected)
