@@ -9,7 +9,7 @@ from collections.abc import Callable
 import typer
 
 from artifacts.errors import HtmError
-from htmcli import data, doctor, evaluation, inspect, maintenance, planning, train
+from htmcli import data, doctor, evaluation, inspect, maintenance, planning, sweep, train
 from stages.core.runner import is_disk_full
 
 app = typer.Typer(
@@ -37,6 +37,7 @@ COMMANDS: dict[str, Callable[..., None]] = {
     "evaluate": evaluation.evaluate_command,
     "run": evaluation.run_command,
     "report": evaluation.report_command,
+    "sweep": sweep.sweep_command,
     "ls": inspect.ls_command,
     "show": inspect.show_command,
     "verify": maintenance.verify_command,

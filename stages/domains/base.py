@@ -54,6 +54,9 @@ class DomainSpec:
     tight_threshold: float | None = None
     """If set, episodes run on until this distance (or the step limit), and the evaluation also reports
     `success_rate_tight`, the fraction that ended within it."""
+    agent_colour: str = "green"
+    """The colour of what the agent moves in the images (insertion: its blue shape), for methods that
+    follow a colour (Visual Foresight's `vf-green` cost)."""
     nodes_from_frames: bool = False
     """The domain has one environment: planning graphs are built from dataset frames, and no CVAE is
     trained (`htm run` skips it)."""

@@ -16,7 +16,7 @@ from artifacts.h5io import write_array, write_json_attr
 from artifacts.store import ArtifactInfo, Store
 from stages.control.episode import Episode
 from stages.control.execute import write_episode, write_media
-from stages.core.runner import StageOutcome, Work, Writer, run_stage
+from stages.core.runner import StageOutcome, StageSpec, Work, Writer, run_stage
 from stages.core.specs import Models, PlanningSettings, evaluate_spec
 from stages.data.images import save_gif, save_png, wrapped_strip
 from stages.data.tasks import Task, render_task, tasks_digest, tasks_to_json
@@ -24,10 +24,25 @@ from stages.domains.pool import DomainPool
 from stages.evaluation.intervals import method_summary
 from stages.evaluation.metrics import aggregate, per_stratum
 from stages.evaluation.plan_map import agent_points, draw_plan_map
-from stages.methods import DEFAULT_METHODS, Method, MethodContext, get_method
+from stages.methods import DEFAULT_METHODS, Method, MethodContext, get_method, unsupported
 
 GIF_FRAMES = 80
 OPTIONAL_MODELS = ("classifier", "video")
+
+
+def evaluation_spec(
+    tasks: list[Task], models: Models, settings: PlanningSettings, methods: Sequence[Method] | None = None
+) -> tuple[StageSpec, dict[str, Method], Models]:
+    """The evaluation's identity, its methods by name and the models they use (the optional ones only
+    where a method needs them)."""
+    chosen = {m.name: m for m in methods} if methods else {n: get_method(n) for n in DEFAULT_METHODS}
+    for method in chosen.values():
+        if reason := unsupported(method, tasks[0].domain):
+            raise HtmError(f"{reason}; leave it out of --methods")
+    models = _needed_models(models, [need for method in chosen.values() for need in method.needs])
+    single = tuple(chosen) == DEFAULT_METHODS
+    params = None if single else {name: method.params() for name, method in chosen.items()}
+    return evaluate_spec(tasks[0].domain, tasks_digest(tasks), models, settings, params), chosen, models
 
 
 def evaluate(
@@ -40,11 +55,8 @@ def evaluate(
     methods: Sequence[Method] | None = None,
 ) -> StageOutcome:
     """Every method on the same tasks. HTM alone (the default) keeps its artifact layout and cache key."""
-    chosen = {m.name: m for m in methods} if methods else {n: get_method(n) for n in DEFAULT_METHODS}
-    models = _needed_models(models, [need for method in chosen.values() for need in method.needs])
+    spec, chosen, models = evaluation_spec(tasks, models, settings, methods)
     single = tuple(chosen) == DEFAULT_METHODS
-    params = None if single else {name: method.params() for name, method in chosen.items()}
-    spec = evaluate_spec(tasks[0].domain, tasks_digest(tasks), models, settings, params)
     runs: dict[str, list[Episode]] = {}
 
     def compute(work: Work) -> Writer:

@@ -9,6 +9,7 @@ from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.core.config import (
     NO_BUDGET,
+    ClassifierConfig,
     CollectConfig,
     CpcConfig,
     CvaeConfig,
@@ -19,6 +20,7 @@ from stages.core.config import (
     InverseConfig,
     MemoryConfig,
     PlanConfig,
+    VideoConfig,
 )
 from stages.core.presets import preset_config
 from stages.core.runner import StageOutcome
@@ -37,6 +39,8 @@ from stages.domains import domain_names, domain_spec
 
 if TYPE_CHECKING:
     import torch
+
+TrainingConfig = CvaeConfig | CpcConfig | InverseConfig | ClassifierConfig | VideoConfig
 
 
 @dataclass(frozen=True)
@@ -85,7 +89,7 @@ class Pipeline:
             memory,
         )
 
-    def window(self, dataset: ArtifactInfo, config: CvaeConfig | CpcConfig | InverseConfig) -> Window | None:
+    def window(self, dataset: ArtifactInfo, config: TrainingConfig) -> Window | None:
         """The window of contexts in memory while training with `config` (None: the whole dataset)."""
         return plan_window(dataset, config.image_size, self.memory)
 

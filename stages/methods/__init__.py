@@ -11,6 +11,7 @@ import pkgutil
 from functools import cache
 
 from artifacts.errors import HtmError
+from stages.domains import domain_spec
 from stages.methods.base import Method, MethodContext
 
 DEFAULT_METHODS = ("htm",)
@@ -47,4 +48,20 @@ def get_method(name: str) -> Method:
     return registry()[name]
 
 
-__all__ = ["DEFAULT_METHODS", "Method", "MethodContext", "get_method", "method_names", "parse_methods"]
+def unsupported(method: Method, domain: str) -> str | None:
+    """Why a method cannot run on a domain, or None when it can."""
+    colour = domain_spec(domain).agent_colour
+    if "green_agent" in method.needs and colour != "green":
+        return f"{method.name} follows a green agent and the {domain} domain's agent is {colour}"
+    return None
+
+
+__all__ = [
+    "DEFAULT_METHODS",
+    "Method",
+    "MethodContext",
+    "get_method",
+    "method_names",
+    "parse_methods",
+    "unsupported",
+]

@@ -28,7 +28,8 @@ class Method(Protocol):
     description: str
     """One line for `--help` and the report's table."""
     needs: tuple[str, ...]
-    """Models beyond the CVAE, CPC and inverse model that it needs: `classifier` and/or `video`."""
+    """Models beyond the CVAE, CPC and inverse model that it needs (`classifier` and/or `video`), and
+    `green_agent` where it follows the agent by its green pixels."""
 
     def params(self) -> dict[str, Any]:
         """What determines its results beyond the shared settings (part of the evaluation's key)."""

@@ -173,5 +173,6 @@ METHODS = [
         "Visual Foresight: CEM over a video predictor, green-centre cost",
         "green",
         ForesightConfig(),
+        needs=("video", "green_agent"),
     ),
 ]

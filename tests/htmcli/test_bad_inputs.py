@@ -80,6 +80,23 @@ CASES: dict[str, tuple[object, str]] = {
         "--image-size must be even for the keypoint encoder, not 15",
     ),
     "zero keypoints": (lambda i: ["train-cpc", "--keypoints", "0"], "--keypoints must be at least 1"),
+    "sweep seeds not integers": (
+        lambda i: ["sweep", "--seeds", "0,one", "--dry-run"],
+        "--seeds takes comma-separated integers, not '0,one'",
+    ),
+    "sweep unknown domain": (
+        lambda i: ["sweep", "--domains", "wall,moon", "--dry-run"],
+        "unknown domain 'moon'",
+    ),
+    "sweep zero workers": (lambda i: ["sweep", "--workers", "0"], "--workers must be at least 1, got 0"),
+    "sweep with no supported method": (
+        lambda i: ["sweep", "--domains", "insertion", "--methods", "vf-green", "--dry-run"],
+        "no domain of the grid supports any of the methods",
+    ),
+    "vf-green on insertion": (
+        lambda i: ["evaluate", "--domain", "insertion", "--methods", "vf-green", "--preset", "tiny"],
+        "vf-green follows a green agent and the insertion domain's agent is blue; leave it out of --methods",
+    ),
     "one action bin": (
         lambda i: ["train-inverse", "--preset", "tiny", "--action-bins", "1"],
         "--action-bins must be 0 (regress the action) or at least 2",

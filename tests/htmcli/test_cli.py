@@ -30,7 +30,7 @@ STAGE_COMMANDS = [
     "plan",
     "execute",
 ]
-OTHER_COMMANDS = ["task", "evaluate", "run", "report", "ls", "show", "verify", "gc", "rm", "doctor"]
+OTHER_COMMANDS = ["task", "evaluate", "run", "report", "sweep", "ls", "show", "verify", "gc", "rm", "doctor"]
 REGISTERED = get_command(app).commands  # type: ignore[attr-defined]
 
 
@@ -146,7 +146,7 @@ def test_bad_task_files(tmp_path: Path, tiny_pipeline) -> None:
     cases = {
         "garbage.json": ("{not json", "not valid JSON"),
         "missing.json": ('{"domain": "wall"}', "lacks context, start, goal"),
-        "domain.json": ('{"domain": "maze", "context": {}, "start": {}, "goal": {}}', "unknown domain"),
+        "domain.json": ('{"domain": "moon", "context": {}, "start": {}, "goal": {}}', "unknown domain"),
         "inside.json": (
             '{"domain": "wall", "context": {"wall_xy": [0, 0]}, "start": {"block_xy": [0, 0]},'
             ' "goal": {"block_xy": [0.5, 0.5]}}',

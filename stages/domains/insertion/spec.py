@@ -39,6 +39,7 @@ SPEC = DomainSpec(
     max_steps=400,
     replan_every=80,
     data_revision=1,
+    agent_colour="blue",
     altered=turned_in_place,
     sensitivity_copies={"turned": turned_in_place, "moved": _shape_moved},
     presets={

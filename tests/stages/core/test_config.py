@@ -60,8 +60,8 @@ def test_paper_preset_keeps_the_papers_data_sizes() -> None:
 
 def test_a_domain_without_own_presets_gets_the_shared_values() -> None:
     assert preset_config(CvaeConfig, "quick", "wall") == preset_config(CvaeConfig, "quick")
-    with pytest.raises(HtmError, match="unknown domain 'maze'"):
-        preset_config(CvaeConfig, "quick", "maze")
+    with pytest.raises(HtmError, match="unknown domain 'moon'"):
+        preset_config(CvaeConfig, "quick", "moon")
 
 
 def test_a_domain_replaces_only_its_own_preset_values() -> None:

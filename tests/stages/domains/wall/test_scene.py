@@ -23,10 +23,10 @@ def test_registry_builds_wall_and_rejects_unknown_names() -> None:
     assert isinstance(made, WallDomain)
     assert made.spec is domain_spec("wall")
     made.close()
-    with pytest.raises(ValueError, match="unknown domain 'maze'; known: .*wall"):
-        make_domain("maze")
-    with pytest.raises(ValueError, match="unknown domain 'maze'"):
-        domain_spec("maze")
+    with pytest.raises(ValueError, match="unknown domain 'moon'; known: .*wall"):
+        make_domain("moon")
+    with pytest.raises(ValueError, match="unknown domain 'moon'"):
+        domain_spec("moon")
 
 
 def test_random_walks_never_enter_the_wall(domain: WallDomain) -> None:

@@ -1,0 +1,58 @@
+"""The local executor of `htm sweep`: the grid's cells in a pool of processes on this machine, the cores
+divided among them (each process runs its torch on its share)."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from pathlib import Path
+from typing import Any
+
+from artifacts.store import Store
+from stages.core import progress
+from stages.evaluation.sweep import Cell, run_cell
+
+CellResult = dict[str, dict[str, Any]]
+"""Per stage of a cell, its outcome as `StageOutcome.as_json` gives it."""
+
+
+def default_workers(cells: int) -> int:
+    """One process per cell, at most one per core."""
+    return max(1, min(cells, os.cpu_count() or 1))
+
+
+def _run_one(root: str, cell: Cell, device_name: str, threads: int) -> CellResult:
+    """One cell in this process; `device_name` a resolved torch device (`cpu`, `cuda`)."""
+    import torch
+
+    torch.set_num_threads(threads)
+    outcomes = run_cell(Store(Path(root)), cell, torch.device(device_name))
+    return {stage: outcome.as_json() for stage, outcome in outcomes.items()}
+
+
+def run_local(store: Store, cells: list[Cell], device_name: str, workers: int) -> dict[str, CellResult]:
+    """Every cell's stages, `workers` cells at a time; results by cell label, in the cells' order. One
+    worker runs the cells in this process."""
+    results: dict[str, CellResult] = {}
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    with progress.bar("sweep", len(cells)) as advance:
+        if workers == 1:
+            for cell in cells:
+                advance(0, running=cell.label)
+                results[cell.label] = _run_one(str(store.root), cell, device_name, threads)
+                advance()
+        else:
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(workers, mp_context=context) as pool:
+                running: dict[Future[CellResult], Cell] = {
+                    pool.submit(_run_one, str(store.root), cell, device_name, threads): cell for cell in cells
+                }
+                while running:
+                    done, _ = wait(running, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        cell = running.pop(future)
+                        results[cell.label] = future.result()
+                        progress.log(f"sweep: {cell.label} done")
+                        advance(running=str(len(running)))
+    return {cell.label: results[cell.label] for cell in cells}

@@ -1,0 +1,67 @@
+"""The sweep's grid: its cells, the stages of each, the methods a domain does not support, and the cached
+stages it finds."""
+
+from __future__ import annotations
+
+import pytest
+
+from stages.evaluation.sweep import Cell, Sweep, cell_status, run_cell
+from tests.helpers import CPU
+
+
+def test_a_method_a_domain_does_not_support_is_skipped_with_one_line_and_the_others_stay() -> None:
+    grid = Sweep(("wall", "insertion"), ("htm", "vf-green"), (0, 1), "tiny")
+    reason = "vf-green follows a green agent and the insertion domain's agent is blue"
+    assert grid.skipped() == [f"skipped vf-green on insertion: {reason}"]
+    assert [(c.domain, c.seed, c.methods) for c in grid.cells()] == [
+        ("wall", 0, ("htm", "vf-green")),
+        ("wall", 1, ("htm", "vf-green")),
+        ("insertion", 0, ("htm",)),
+        ("insertion", 1, ("htm",)),
+    ]
+
+
+def test_a_domain_left_with_no_method_has_no_cell() -> None:
+    assert Sweep(("insertion",), ("vf-green",), (0,), "tiny").cells() == []
+
+
+def test_each_cell_trains_the_networks_its_methods_need_and_evaluates_after_them() -> None:
+    wall = Cell("wall", 0, ("htm", "sptm", "vf-mse"), "tiny", 1, "fp32")
+    stages = wall.stages()
+    assert list(stages) == [
+        "collect",
+        "train-cvae",
+        "train-cpc",
+        "train-inverse",
+        "train-classifier",
+        "train-video",
+        "evaluate",
+    ]
+    assert set(stages["evaluate"]) == set(stages) - {"evaluate"}
+    seen: set[str] = set()
+    for stage, needs in stages.items():
+        assert set(needs) <= seen
+        seen.add(stage)
+    arm = Cell("arm", 0, ("htm", "inverse"), "tiny", 1, "fp32").stages()
+    assert list(arm) == ["collect", "train-cpc", "train-inverse", "evaluate"]
+
+
+@pytest.mark.slow
+def test_a_cell_reuses_the_stages_htm_run_made_and_then_finds_every_stage_cached(
+    tiny_pipeline, tmp_path
+) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "store")
+    cell = Cell("wall", 0, ("htm", "inverse"), "tiny", 1, "fp32")
+    before = cell_status(store, cell)
+    assert (
+        before["collect"].id == tiny_pipeline.dataset.id and before["train-cvae"].id == tiny_pipeline.cvae.id
+    )
+    assert before["train-cpc"].id == tiny_pipeline.connectivity.id
+    assert before["train-inverse"].id == tiny_pipeline.inverse.id and before["evaluate"] is None
+    outcomes = run_cell(store, cell, CPU)
+    assert [name for name, o in outcomes.items() if not o.cached] == ["evaluate"]
+    after = cell_status(store, cell)
+    assert {name: info.id for name, info in after.items() if info} == {
+        name: o.info.id for name, o in outcomes.items()
+    }
+    assert set(outcomes["evaluate"].info.summary["methods"]) == {"htm", "inverse"}
