@@ -20,6 +20,7 @@ import h5py
 
 from artifacts.errors import HtmError
 from artifacts.keys import artifact_id
+from artifacts.owned_lock import owned_lock
 
 HTM_FORMAT = "1.1"
 """MAJOR.MINOR of the file layout; a reader refuses files of a newer major."""
@@ -141,7 +142,8 @@ class Store:
 
     @contextmanager
     def lock(self, key: str, label: str) -> Iterator[None]:
-        """Hold the per-key lock; a second process computing the same artifact waits for the first.
+        """Hold the per-key lock; a second process computing the same artifact waits for the first, on this
+        host or on another one sharing the store (`artifacts.owned_lock`).
 
         A computing stage also holds the store's lock shared, so `htm gc` and `htm rm` (which hold it
         exclusively) never remove anything while a stage runs.
@@ -150,7 +152,7 @@ class Store:
         computing = f"another htm process is computing {label}"
         with (
             self._flock(STORE_LOCK, fcntl.LOCK_SH, tidying),
-            self._flock(f"{key}.lock", fcntl.LOCK_EX, computing),
+            owned_lock(self.root / WORK_DIR / f"{key}.owner", computing),
         ):
             yield
 
