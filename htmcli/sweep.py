@@ -37,6 +37,29 @@ SweepWorkersOpt = Annotated[
 ]
 
 
+ExecutorOpt = Annotated[
+    str,
+    typer.Option(
+        "--executor",
+        help="local: a pool of processes on this machine; ray: Ray tasks on the cluster at --address (or "
+        "RAY_ADDRESS, else a Ray instance started here). The artifacts are the same either way.",
+    ),
+]
+AddressOpt = Annotated[
+    str | None, typer.Option("--address", help="The Ray cluster's address (with --executor ray).")
+]
+CpusOpt = Annotated[
+    int, typer.Option("--cpus-per-cell", help="CPUs each cell asks Ray for (its torch threads).")
+]
+GpusOpt = Annotated[float, typer.Option("--gpus-per-cell", help="GPUs each cell asks Ray for.")]
+EXECUTORS = ("local", "ray")
+
+
+def where_cells_run(device_name: str) -> str:
+    """The device type whose precision the cells use when they run elsewhere (on Ray's workers)."""
+    return "cuda" if device_name == "cuda" else "cpu"
+
+
 def parse_seeds(text: str) -> tuple[int, ...]:
     try:
         seeds = tuple(dict.fromkeys(int(part) for part in text.split(",") if part.strip()))
@@ -67,6 +90,10 @@ def sweep_command(
     report: ReportOpt = None,
     dry_run: DryRunOpt = False,
     workers: SweepWorkersOpt = None,
+    executor: ExecutorOpt = "local",
+    address: AddressOpt = None,
+    cpus_per_cell: CpusOpt = 1,
+    gpus_per_cell: GpusOpt = 0.0,
     *,
     common: Common,
 ) -> None:
@@ -79,15 +106,19 @@ def sweep_command(
 
     if workers is not None and workers < 1:
         raise HtmError(f"--workers must be at least 1, got {workers}")
+    if executor not in EXECUTORS:
+        raise HtmError(f"unknown --executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
+    if cpus_per_cell < 1 or gpus_per_cell < 0:
+        raise HtmError("--cpus-per-cell must be at least 1 and --gpus-per-cell at least 0")
     session = common.session()
-    dev = common.device()
+    dev = common.device() if executor == "local" else None
     grid = Sweep(
         parse_domains(domains),
         parse_methods(methods),
         parse_seeds(seeds),
         common.preset,
         tasks,
-        resolve_precision(common.precision, dev.type),
+        resolve_precision(common.precision, dev.type if dev else where_cells_run(common.device_name)),
     )
     for line in grid.skipped():
         progress.log(line)
@@ -105,7 +136,12 @@ def sweep_command(
         lines = [f"{label:<18} {stage:<17} {stage_state(info)}" for label, stage, info in status]
         session.emit_data({"stages": rows, "skipped": grid.skipped()}, "\n".join(lines))
         return
-    results = run_local(session.store, cells, str(dev), workers or default_workers(len(cells)))
+    if executor == "ray":
+        from stages.evaluation.sweep_ray import run_ray
+
+        results = run_ray(session.store, cells, common.device_name, address, cpus_per_cell, gpus_per_cell)
+    else:
+        results = run_local(session.store, cells, common.device_name, workers or default_workers(len(cells)))
     payload: dict[str, object] = {"cells": results, "skipped": grid.skipped()}
     if report is not None:
         evaluations = {cell.label: results[cell.label]["evaluate"]["artifact"] for cell in cells}

@@ -22,12 +22,15 @@ def default_workers(cells: int) -> int:
     return max(1, min(cells, os.cpu_count() or 1))
 
 
-def _run_one(root: str, cell: Cell, device_name: str, threads: int) -> CellResult:
-    """One cell in this process; `device_name` a resolved torch device (`cpu`, `cuda`)."""
+def run_one(root: str, cell: Cell, device_name: str, threads: int) -> CellResult:
+    """One cell in this process, its torch on `threads` threads; `device_name` as `--device` takes it
+    (`auto` resolved where the cell runs)."""
     import torch
 
+    from stages.training.loop import choose_device
+
     torch.set_num_threads(threads)
-    outcomes = run_cell(Store(Path(root)), cell, torch.device(device_name))
+    outcomes = run_cell(Store(Path(root)), cell, choose_device(device_name))
     return {stage: outcome.as_json() for stage, outcome in outcomes.items()}
 
 
@@ -40,13 +43,13 @@ def run_local(store: Store, cells: list[Cell], device_name: str, workers: int) -
         if workers == 1:
             for cell in cells:
                 advance(0, running=cell.label)
-                results[cell.label] = _run_one(str(store.root), cell, device_name, threads)
+                results[cell.label] = run_one(str(store.root), cell, device_name, threads)
                 advance()
         else:
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(workers, mp_context=context) as pool:
                 running: dict[Future[CellResult], Cell] = {
-                    pool.submit(_run_one, str(store.root), cell, device_name, threads): cell for cell in cells
+                    pool.submit(run_one, str(store.root), cell, device_name, threads): cell for cell in cells
                 }
                 while running:
                     done, _ = wait(running, return_when=FIRST_COMPLETED)

@@ -1,5 +1,6 @@
-"""`htm sweep` through the command line: two domains on the tiny preset, cells side by side or one after
-another giving the same artifacts, a dry run that finds them cached, and the pooled report pages."""
+"""`htm sweep` through the command line: two domains on the tiny preset, with the local executor (cells side
+by side, then one after another) and on a local Ray instance, all giving the same artifacts; a dry run
+that finds them cached; the pooled report pages."""
 
 from __future__ import annotations
 
@@ -10,20 +11,26 @@ import pytest
 
 from tests.helpers import htm
 
+GRID = ["sweep", "--domains", "wall,arm", "--methods", "htm,inverse", "--seeds", "0", "--preset", "tiny"]
+GRID += ["--tasks", "1", "--json"]
+
+
+def artifact_ids(stdout: str) -> dict[str, dict[str, str]]:
+    cells = json.loads(stdout)["cells"]
+    return {cell: {stage: o["id"] for stage, o in stages.items()} for cell, stages in cells.items()}
+
 
 @pytest.mark.slow
-def test_a_tiny_sweep_gives_the_same_artifacts_with_one_worker_or_two(tiny_pipeline, tmp_path: Path) -> None:
+def test_a_tiny_sweep_gives_the_same_artifacts_on_every_executor(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
-    grid = ["sweep", "--domains", "wall,arm", "--methods", "htm,inverse", "--seeds", "0", "--preset", "tiny"]
-    grid += ["--tasks", "1"]
-    planned = htm(*grid, "--dry-run", "--json", store=store)
+    planned = htm(*GRID, "--dry-run", store=store)
     assert planned.returncode == 0, planned.stderr
     rows = json.loads(planned.stdout)["stages"]
     cached = {(r["cell"], r["stage"]) for r in rows if r["cached"]}
     assert cached == {("wall seed 0", s) for s in ("collect", "train-cvae", "train-cpc", "train-inverse")}
     assert len(rows) == 9
 
-    first = htm(*grid, "--workers", "2", "--report", str(tmp_path / "report"), "--json", store=store)
+    first = htm(*GRID, "--workers", "2", "--report", str(tmp_path / "report"), store=store)
     assert first.returncode == 0, first.stderr
     cells = json.loads(first.stdout)["cells"]
     assert set(cells) == {"wall seed 0", "arm seed 0"}
@@ -34,11 +41,15 @@ def test_a_tiny_sweep_gives_the_same_artifacts_with_one_worker_or_two(tiny_pipel
         assert "inverse" in page and cells[f"{domain} seed 0"]["evaluate"]["id"] in page
     assert "wall/index.html" in (tmp_path / "report" / "index.html").read_text()
 
-    again = json.loads(htm(*grid, "--workers", "1", "--json", store=store).stdout)["cells"]
-    assert {c: {s: o["id"] for s, o in r.items()} for c, r in again.items()} == {
-        c: {s: o["id"] for s, o in r.items()} for c, r in cells.items()
-    }
-    assert all(o["cached"] for r in again.values() for o in r.values())
-    replanned = json.loads(htm(*grid, "--dry-run", "--json", store=store).stdout)["stages"]
-    assert all(r["cached"] for r in replanned)
+    again = htm(*GRID, "--workers", "1", store=store)
+    assert artifact_ids(again.stdout) == artifact_ids(first.stdout)
+    assert all(o["cached"] for stages in json.loads(again.stdout)["cells"].values() for o in stages.values())
+    assert all(r["cached"] for r in json.loads(htm(*GRID, "--dry-run", store=store).stdout)["stages"])
     assert htm("verify", store=store).returncode == 0
+
+    on_ray = tiny_pipeline.copy_store(tmp_path / "ray").root
+    ray = htm(*GRID, "--executor", "ray", "--cpus-per-cell", "1", store=on_ray)
+    assert ray.returncode == 0, ray.stderr
+    assert artifact_ids(ray.stdout) == artifact_ids(first.stdout)
+    assert not json.loads(ray.stdout)["cells"]["arm seed 0"]["evaluate"]["cached"]
+    assert htm("verify", store=on_ray).returncode == 0

@@ -88,6 +88,10 @@ CASES: dict[str, tuple[object, str]] = {
         lambda i: ["sweep", "--domains", "wall,moon", "--dry-run"],
         "unknown domain 'moon'",
     ),
+    "sweep unknown executor": (
+        lambda i: ["sweep", "--executor", "slurm"],
+        "unknown --executor 'slurm'; choose one of local, ray",
+    ),
     "sweep zero workers": (lambda i: ["sweep", "--workers", "0"], "--workers must be at least 1, got 0"),
     "sweep with no supported method": (
         lambda i: ["sweep", "--domains", "insertion", "--methods", "vf-green", "--dry-run"],
