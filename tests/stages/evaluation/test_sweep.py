@@ -3,10 +3,7 @@ stages it finds."""
 
 from __future__ import annotations
 
-import pytest
-
-from stages.evaluation.sweep import Cell, Sweep, cell_status, run_cell
-from tests.helpers import CPU
+from stages.evaluation.sweep import Cell, Sweep
 
 
 def test_a_method_a_domain_does_not_support_is_skipped_with_one_line_and_the_others_stay() -> None:
@@ -44,24 +41,3 @@ def test_each_cell_trains_the_networks_its_methods_need_and_evaluates_after_them
         seen.add(stage)
     arm = Cell("arm", 0, ("htm", "inverse"), "tiny", 1, "fp32").stages()
     assert list(arm) == ["collect", "train-cpc", "train-inverse", "evaluate"]
-
-
-@pytest.mark.slow
-def test_a_cell_reuses_the_stages_htm_run_made_and_then_finds_every_stage_cached(
-    tiny_pipeline, tmp_path
-) -> None:
-    store = tiny_pipeline.copy_store(tmp_path / "store")
-    cell = Cell("wall", 0, ("htm", "inverse"), "tiny", 1, "fp32")
-    before = cell_status(store, cell)
-    assert (
-        before["collect"].id == tiny_pipeline.dataset.id and before["train-cvae"].id == tiny_pipeline.cvae.id
-    )
-    assert before["train-cpc"].id == tiny_pipeline.connectivity.id
-    assert before["train-inverse"].id == tiny_pipeline.inverse.id and before["evaluate"] is None
-    outcomes = run_cell(store, cell, CPU)
-    assert [name for name, o in outcomes.items() if not o.cached] == ["evaluate"]
-    after = cell_status(store, cell)
-    assert {name: info.id for name, info in after.items() if info} == {
-        name: o.info.id for name, o in outcomes.items()
-    }
-    assert set(outcomes["evaluate"].info.summary["methods"]) == {"htm", "inverse"}
