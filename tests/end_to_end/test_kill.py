@@ -92,3 +92,35 @@ def test_a_killed_stage_leaves_a_verifiable_store_and_resumes(stage: str, tiny_p
     assert Path(json.loads(rerun.stdout)["artifact"]).exists()
     assert htm("verify", store=store).returncode == 0
     assert not list(store.glob("*/*.partial"))
+
+
+@pytest.mark.slow
+def test_a_sweep_killed_halfway_leaves_no_process_behind_and_finishes_when_started_again(tmp_path) -> None:
+    store = tmp_path / "s"
+    grid = ["sweep", "--domains", "arm", "--methods", "htm", "--seeds", "0,1", "--preset", "tiny"]
+    grid += ["--tasks", "1", "--workers", "2"]
+    sweep = subprocess.Popen(
+        [sys.executable, "-m", "htmcli", *grid, "--store", str(store), "--quiet"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 120
+    while not list(store.glob("dataset/*.h5")) and sweep.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    pool = child_pids(sweep.pid)
+    sweep.send_signal(signal.SIGKILL)
+    sweep.wait(timeout=30)
+    deadline = time.monotonic() + 15
+    while any(alive(pid) for pid in pool) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert pool and not [pid for pid in pool if alive(pid)], "a cell went on after its sweep was killed"
+    reports = [verify_artifact(Store(store), path) for path in artifact_paths(Store(store))]
+    assert not [r.damage for r in reports if r.damaged]
+    rerun = htm(*grid, "--json", store=store)
+    assert rerun.returncode == 0, rerun.stderr
+    cells = json.loads(rerun.stdout)["cells"]
+    assert set(cells) == {"arm seed 0", "arm seed 1"}
+    assert sum(stages["collect"]["cached"] for stages in cells.values()) >= 1
+    assert htm("verify", store=store).returncode == 0
+    assert not list(store.glob("*/*.partial"))
+
