@@ -46,13 +46,19 @@ def killed_after(args: list[str], store: Path, seconds: float) -> None:
             break
         time.sleep(0.05)
     time.sleep(seconds)
+    kill_with_children(proc)
+
+
+def kill_with_children(proc: subprocess.Popen[bytes], wait_s: float = 15.0) -> list[int]:
+    """SIGKILL the process; its child processes must end within `wait_s`. Returns them."""
     children = child_pids(proc.pid)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + wait_s
     while any(alive(pid) for pid in children) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert not [pid for pid in children if alive(pid)], "worker processes outlived the killed stage"
+    assert not [pid for pid in children if alive(pid)], "child processes outlived the killed one"
+    return children
 
 
 def child_pids(pid: int) -> list[int]:
@@ -107,13 +113,7 @@ def test_a_sweep_killed_halfway_leaves_no_process_behind_and_finishes_when_start
     deadline = time.monotonic() + 120
     while not list(store.glob("dataset/*.h5")) and sweep.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
-    pool = child_pids(sweep.pid)
-    sweep.send_signal(signal.SIGKILL)
-    sweep.wait(timeout=30)
-    deadline = time.monotonic() + 15
-    while any(alive(pid) for pid in pool) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert pool and not [pid for pid in pool if alive(pid)], "a cell went on after its sweep was killed"
+    assert kill_with_children(sweep), "the sweep ran its cells in no pool"
     reports = [verify_artifact(Store(store), path) for path in artifact_paths(Store(store))]
     assert not [r.damage for r in reports if r.damaged]
     rerun = htm(*grid, "--json", store=store)
@@ -123,4 +123,3 @@ def test_a_sweep_killed_halfway_leaves_no_process_behind_and_finishes_when_start
     assert sum(stages["collect"]["cached"] for stages in cells.values()) >= 1
     assert htm("verify", store=store).returncode == 0
     assert not list(store.glob("*/*.partial"))
-
