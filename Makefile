@@ -5,6 +5,8 @@ TORCH ?= torch==2.13.0
 # Sawyer scene files for the arm domain, read from the installed package (its code is never imported).
 METAWORLD ?= metaworld==3.1.1
 STORE ?= htm-store
+# Test processes of `make test` (pytest-xdist); the suite's tests are independent of one another.
+TEST_WORKERS ?= 2
 # The exact versions the documented figures were measured with (shipped in the package for `htm doctor`).
 CONSTRAINTS := htmcli/constraints.txt
 export MUJOCO_GL ?= egl
@@ -28,7 +30,7 @@ lint: install
 	for script in benchmarks/*.sh tools/*.sh; do bash -n "$$script" || exit 1; done
 
 test: lint
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS)
 
 test-benchmarks: install
 	$(PY) -m pytest -m benchmark_script

@@ -169,6 +169,17 @@ def shell(command: list[str], **env: str) -> subprocess.CompletedProcess[str]:
 
 
 @pytest.mark.benchmark_script
+def test_sweep_overhead_times_the_grid_three_ways_against_the_stages_in_order(capsys) -> None:
+    sweep_overhead = script("benchmarks", "sweep_overhead")
+    argv = ["--domains", "arm", "--seeds", "0,1", "--preset", "tiny", "--tasks", "1"]
+    assert sweep_overhead.main(argv) == 0
+    rows = capsys.readouterr().out.splitlines()
+    assert rows[0].endswith("2 cells") and rows[1].endswith("1.000")
+    ratios = [float(row.split()[-1]) for row in rows[1:]]
+    assert len(ratios) == 3 and all(r > 0 for r in ratios)
+
+
+@pytest.mark.benchmark_script
 def test_ablations_prints_one_table_row_per_variant(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     result = shell(["bash", "benchmarks/ablations.sh", str(store), "0", "tiny"])
