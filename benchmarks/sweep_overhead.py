@@ -1,6 +1,7 @@
 """What `htm sweep` costs over running the same stages one after another: the grid's stages called in order
-in one fresh store (the reference), then `htm sweep`'s local executor on another fresh store, with one
-worker and with its default pool, as ratios to the reference measured in the same run.
+in one fresh store (the reference, after one cell run once to warm the process up), then `htm sweep`'s
+local executor on other fresh stores, with one worker and with its default pool, as ratios to the
+reference measured in the same run.
 
     python benchmarks/sweep_overhead.py --domains wall --seeds 0,1,2 --preset quick [--methods htm]
 """
@@ -48,6 +49,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     pool = default_workers(len(grid.cells()))
     with tempfile.TemporaryDirectory() as scratch:
         root = Path(scratch)
+        run_cell(Store(root / "warm-up"), grid.cells()[0], choose_device("cpu"))  # imports, first renders
         reference = one_after_another(Store(root / "reference"), grid)
         alone = swept(Store(root / "sweep-1"), grid, 1)
         side_by_side = swept(Store(root / "sweep-pool"), grid, pool)
