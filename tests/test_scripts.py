@@ -240,6 +240,16 @@ def test_arm_plan_check_plans_the_first_tasks_over_dataset_frames(
     assert sorted(p.name for p in tmp_path.glob("*.png")) == ["plan-000.png", "plan-001.png"]
 
 
+def test_maze_exploration_prints_each_policys_share_of_free_cells(capsys) -> None:
+    maze_exploration = script("tools", "maze_exploration")
+    assert maze_exploration.main(["--contexts", "1", "--trajectories", "2", "--length", "4"]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()[1:]]
+    from stages.domains.maze.exploration import POLICIES
+
+    assert [row[0] for row in rows] == list(POLICIES)
+    assert all(0 < float(one) <= float(together) <= 1 for _, one, together in rows)
+
+
 def test_energy_sensitivity_prints_the_figures_train_cpc_recorded(arm_store: Store, capsys) -> None:
     energy_sensitivity = script("tools", "energy_sensitivity")
     info = arm_store.resolve(None, "connectivity")
