@@ -87,7 +87,7 @@ def evaluate_command(
     methods that use one); writes one `evaluation`, and with --report a page comparing the methods."""
     session = common.session()
     dev = common.device()
-    from stages.methods import get_method, parse_methods, unsupported
+    from stages.methods import get_method, parse_methods, refuse_unsupported
 
     chosen = [get_method(name).configured(common.preset) for name in parse_methods(methods)]
     needs = {need for method in chosen for need in method.needs}
@@ -100,9 +100,7 @@ def evaluate_command(
     if not task_list:
         raise HtmError("--tasks must be at least 1")
     domain_name = task_list[0].domain
-    for method in chosen:
-        if reason := unsupported(method, domain_name):
-            raise HtmError(f"{reason}; leave it out of --methods")
+    refuse_unsupported(chosen, domain_name)
     models = dataclasses.replace(
         resolve_models(session, cvae, connectivity, inverse, domain_name, frames),
         classifier=optional_model(session, classifier, "classifier", domain_name, needs),

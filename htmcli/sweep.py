@@ -120,7 +120,8 @@ def sweep_command(
         tasks,
         resolve_precision(common.precision, dev.type if dev else where_cells_run(common.device_name)),
     )
-    for line in grid.skipped():
+    skipped = grid.skipped()
+    for line in skipped:
         progress.log(line)
     cells = grid.cells()
     if not cells:
@@ -134,7 +135,7 @@ def sweep_command(
             for label, stage, info in status
         ]
         lines = [f"{label:<18} {stage:<17} {stage_state(info)}" for label, stage, info in status]
-        session.emit_data({"stages": rows, "skipped": grid.skipped()}, "\n".join(lines))
+        session.emit_data({"stages": rows, "skipped": skipped}, "\n".join(lines))
         return
     if executor == "ray":
         from stages.evaluation.sweep_ray import run_ray
@@ -142,7 +143,7 @@ def sweep_command(
         results = run_ray(session.store, cells, common.device_name, address, cpus_per_cell, gpus_per_cell)
     else:
         results = run_local(session.store, cells, common.device_name, workers or default_workers(len(cells)))
-    payload: dict[str, object] = {"cells": results, "skipped": grid.skipped()}
+    payload: dict[str, object] = {"cells": results, "skipped": skipped}
     if report is not None:
         evaluations = {cell.label: results[cell.label]["evaluate"]["artifact"] for cell in cells}
         payload["report"] = str(write_reports(grid.domains, cells, evaluations, report))

@@ -24,7 +24,7 @@ from stages.domains.pool import DomainPool
 from stages.evaluation.intervals import method_summary
 from stages.evaluation.metrics import aggregate, per_stratum
 from stages.evaluation.plan_map import agent_points, draw_plan_map
-from stages.methods import DEFAULT_METHODS, Method, MethodContext, get_method, unsupported
+from stages.methods import DEFAULT_METHODS, Method, MethodContext, get_method, refuse_unsupported
 
 GIF_FRAMES = 80
 OPTIONAL_MODELS = ("classifier", "video")
@@ -36,9 +36,7 @@ def evaluation_spec(
     """The evaluation's identity, its methods by name and the models they use (the optional ones only
     where a method needs them)."""
     chosen = {m.name: m for m in methods} if methods else {n: get_method(n) for n in DEFAULT_METHODS}
-    for method in chosen.values():
-        if reason := unsupported(method, tasks[0].domain):
-            raise HtmError(f"{reason}; leave it out of --methods")
+    refuse_unsupported(chosen.values(), tasks[0].domain)
     models = _needed_models(models, [need for method in chosen.values() for need in method.needs])
     single = tuple(chosen) == DEFAULT_METHODS
     params = None if single else {name: method.params() for name, method in chosen.items()}

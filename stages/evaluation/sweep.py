@@ -51,10 +51,10 @@ class Sweep:
 
     def cells(self) -> list[Cell]:
         return [
-            Cell(domain, seed, self.methods_for(domain), self.preset, self.n_tasks, self.precision)
+            Cell(domain, seed, methods, self.preset, self.n_tasks, self.precision)
             for domain in self.domains
+            if (methods := self.methods_for(domain))
             for seed in self.seeds
-            if self.methods_for(domain)
         ]
 
 
@@ -93,6 +93,7 @@ class Cell:
     def video(self) -> VideoConfig:
         return preset_config(VideoConfig, self.preset, self.domain, precision=self.precision)
 
+    @cached_property
     def tasks(self) -> list[Task]:
         return held_out_tasks(self.domain, self.pipeline.n_tasks)
 
@@ -134,7 +135,7 @@ class Cell:
             return video_spec(dataset, self.video, seed, p.window(dataset, self.video))
         from stages.evaluation.evaluate import evaluation_spec
 
-        return evaluation_spec(self.tasks(), self.models(inputs), p.settings, self.chosen)[0]
+        return evaluation_spec(self.tasks, self.models(inputs), p.settings, self.chosen)[0]
 
     def run(self, stage: str, store: Store, inputs: Inputs, device: torch.device) -> StageOutcome:
         """Computes the stage's artifact (or finds it cached)."""
@@ -166,7 +167,7 @@ class Cell:
             return train_video(store, dataset, self.video, seed, device, memory=p.memory)
         from stages.evaluation.evaluate import evaluate
 
-        return evaluate(store, self.tasks(), self.models(inputs), p.settings, device, methods=self.chosen)
+        return evaluate(store, self.tasks, self.models(inputs), p.settings, device, methods=self.chosen)
 
     def models(self, inputs: Inputs) -> Models:
         models = self.pipeline.models(

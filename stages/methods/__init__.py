@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+from collections.abc import Iterable
 from functools import cache
 
 from artifacts.errors import HtmError
@@ -56,6 +57,13 @@ def unsupported(method: Method, domain: str) -> str | None:
     return None
 
 
+def refuse_unsupported(methods: Iterable[Method], domain: str) -> None:
+    """One line naming the first method that cannot run on the domain (HtmError)."""
+    for method in methods:
+        if reason := unsupported(method, domain):
+            raise HtmError(f"{reason}; leave it out of --methods")
+
+
 __all__ = [
     "DEFAULT_METHODS",
     "Method",
@@ -63,5 +71,6 @@ __all__ = [
     "get_method",
     "method_names",
     "parse_methods",
+    "refuse_unsupported",
     "unsupported",
 ]
