@@ -50,8 +50,10 @@ EXECUTE_OPTIONS = (
         avoid_stalled=None,
         avoid_alike=None,
         densify_after=0,
+        refine_nodes=0,
     ),
     ConfigOption(ExecuteConfig, "densify_factor", 1, strictly=True),
+    ConfigOption(ExecuteConfig, "refine_spread", 0),
 )
 
 

@@ -63,6 +63,8 @@ class Episode:
     """The graph's node images the plans were drawn from, for pictures of the plan; None without a graph."""
     densified_at: int | None = None
     """The step at which repeated stalls switched the episode to a denser graph (None: never)."""
+    refined_nodes: int = 0
+    """Nodes added to the graph between the observation and the waypoint at the episode's stalls."""
 
     @property
     def steps(self) -> int:
@@ -93,6 +95,7 @@ class Episode:
             "replans": len(self.plans) - 1,
             "avoided": len(self.avoided),
             "densified": self.densified_at is not None,
+            "refined_nodes": self.refined_nodes,
             **self.labels,
             **{name: round(self.mean_score(name), 4) for name in SCORE_NAMES},
         }

@@ -22,8 +22,9 @@ from stages.data.tasks import Task, render_task, tasks_digest
 from stages.domains import domain_spec
 from stages.domains.base import Domain
 from stages.evaluation.metrics import aggregate
-from stages.nets.load import load_inverse
+from stages.nets.load import load_cvae, load_inverse
 from stages.planning.planner import Planner, make_planner
+from stages.planning.refine import Refiner
 from stages.planning.task_graph import graph_for_task
 
 
@@ -42,7 +43,8 @@ def run_tasks(
         planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
         prepare_seconds = time.perf_counter() - started
         densify = denser_planner(store, models, context_image, settings, device)
-        episode = run_episode(domain, task, planner, inverse, settings.execute, device, densify)
+        refiner = local_refiner(models, context_image, settings, device)
+        episode = run_episode(domain, task, planner, inverse, settings.execute, device, densify, refiner)
         episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images
         return episode
 
@@ -65,6 +67,16 @@ def denser_planner(
         return make_planner(nodes.info, graph.info, models.connectivity, dense.plan, device)
 
     return build
+
+
+def local_refiner(
+    models: Models, context_image: np.ndarray, settings: PlanningSettings, device: torch.device
+) -> Refiner | None:
+    """What hallucinates nodes at an episode's stalls (None when off or without a CVAE)."""
+    if not settings.execute.refine_nodes or models.cvae is None:
+        return None
+    cvae = load_cvae(models.cvae, device)
+    return Refiner.of(cvae, context_image, settings.execute, settings.seed, device)
 
 
 def write_episode(group: h5py.Group, episode: Episode, with_frames: bool) -> None:

@@ -16,6 +16,7 @@ from stages.domains.base import Domain
 from stages.nets.inverse import InverseModel
 from stages.nets.layers import to_tensor
 from stages.planning.planner import Planner, VisualPlan
+from stages.planning.refine import Refiner
 
 
 class Follower:
@@ -87,6 +88,7 @@ def run_episode(
     config: ExecuteConfig,
     device: torch.device,
     densify: Densify | None = None,
+    refiner: Refiner | None = None,
 ) -> Episode:
     limits = Limits.of(config, task, domain.spec)
     size = planner.graph.images.shape[1]
@@ -114,9 +116,13 @@ def run_episode(
         if step and (step % limits.replan_every == 0 or is_stalled):
             if densify is not None and is_stalled and stalls == config.densify_after:
                 planner = follower.planner = switch_to_denser(episode, densify, step)
-            elif config.avoid_stalled and is_stalled:
+            elif is_stalled:
                 region = stalled_region(planner, plan, follower, config.avoid_alike)
-                episode.avoided.extend(n for n in region if n not in set(episode.avoided))
+                if refiner is not None:
+                    between = refiner.between(obs, plan.images[follower.target])
+                    planner = follower.planner = refined(episode, planner, between)
+                if config.avoid_stalled:
+                    episode.avoided.extend(n for n in region if n not in set(episode.avoided))
             plan, stalled = replan(obs), 0
             last_target = follower.target
         action = follower.act(obs, plan)
@@ -128,6 +134,13 @@ def run_episode(
         obs = resize(episode.observations[-1], size)
     score_outcome(episode, domain, task, limits)
     return episode
+
+
+def refined(episode: Episode, planner: Planner, images: np.ndarray) -> Planner:
+    """The planner with those of `images` the plausibility head passes added to its graph."""
+    grown, added = planner.with_nodes(images)
+    episode.refined_nodes += added
+    return grown
 
 
 def switch_to_denser(episode: Episode, densify: Densify, step: int) -> Planner:

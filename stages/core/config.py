@@ -279,6 +279,13 @@ class ExecuteConfig:
     never)."""
     densify_factor: float = 2.0
     """How many times the preset's number of nodes the denser graph has."""
+    refine_nodes: int = 0
+    """At each stall, hallucinate this many nodes between the observation and the waypoint stalled on
+    (from the CVAE's latents between theirs), add those the plausibility head passes to the graph and
+    replan (0: never)."""
+    refine_spread: float = 0.5
+    """How far the refining nodes stray from the line between the two latents, in the prior's standard
+    deviations."""
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,8 @@ KEYLESS: dict[str, Any] = {
     "keypoints": 32,
     "keypoint_channels": [16, 32, 32],
     "foreground_weight": 1.0,
+    "refine_nodes": 0,
+    "refine_spread": 0.5,
     "history": 0,
 }
 """Settings left out of cache keys at these values (see `as_params`)."""

@@ -21,6 +21,7 @@ def aggregate(episodes: list[Episode]) -> dict[str, float]:
     summary["final_distance"] = float(np.mean([e.final_distance for e in episodes]))
     summary["steps"] = float(np.mean([e.steps for e in episodes]))
     summary["densified_rate"] = float(np.mean([e.densified_at is not None for e in episodes]))
+    summary["refined_nodes"] = float(np.mean([e.refined_nodes for e in episodes]))
     for group, members in label_groups(episodes).items():
         summary[f"{group}_tasks"] = len(members)
         summary[f"{group}_success_rate"] = (

@@ -76,6 +76,23 @@ class CVAE(nn.Module):
         return self.decoder(q_mu, h, contexts)
 
     @torch.no_grad()
+    def latents_of(self, images: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """The mean of q(z | o, c) of each image (B, 3, H, W) of one context (1, 3, H, W)."""
+        pair = torch.cat([images, context.expand(len(images), -1, -1, -1)], dim=1)
+        return self.posterior(pair).chunk(2, dim=1)[0]
+
+    @torch.no_grad()
+    def decode_latents(self, z: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """The images of latents (B, latent_dim) in one context (1, 3, H, W)."""
+        return self.decoder(z, self.context_encoder(context).expand(len(z), -1), context)
+
+    @torch.no_grad()
+    def prior_std(self, context: torch.Tensor) -> torch.Tensor:
+        """The standard deviation of p(z | c) per latent dimension, for one context (1, 3, H, W)."""
+        _, logvar = self.prior(self.context_encoder(context)).chunk(2, dim=1)
+        return (0.5 * logvar.clamp(*LOGVAR_RANGE)).exp()[0]
+
+    @torch.no_grad()
     def sample_batch(self, contexts: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
         """One image from p(o | c) per context image (B, 3, H, W)."""
         h = self.context_encoder(contexts)

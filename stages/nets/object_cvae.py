@@ -138,6 +138,18 @@ class ObjectCVAE(CVAE):
     def sample_batch(self, contexts: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
         return self._render_prior(len(contexts), contexts, generator)
 
+    @torch.no_grad()
+    def latents_of(self, images: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        return self.posterior_params(images, context.expand(len(images), -1, -1, -1))[0]
+
+    @torch.no_grad()
+    def decode_latents(self, z: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        return self.render(z, context)
+
+    @torch.no_grad()
+    def prior_std(self, context: torch.Tensor) -> torch.Tensor:
+        return (0.5 * soft_clamp(self.pose_prior[1])).exp()
+
     def _decode_posterior_mean(
         self, images: torch.Tensor, contexts: torch.Tensor, h: torch.Tensor
     ) -> torch.Tensor:

@@ -98,6 +98,22 @@ class Planner:
         return VisualPlan(all_images[nodes], nodes, z[nodes], path.threshold, path.cost)
 
     @torch.no_grad()
+    def with_nodes(self, images: np.ndarray) -> tuple[Planner, int]:
+        """A planner over this graph with those of `images` that the plausibility head passes appended
+        after its nodes (every node keeps its index), and how many were appended."""
+        z = self.embed(images)
+        passed = self.model.plausibility(z) >= self.model.plausibility_floor
+        z = z[passed]
+        embeddings = torch.cat([self.graph.embeddings, z])
+        graph = Graph(
+            np.concatenate([self.graph.images, images[passed.cpu().numpy()]]),
+            self.graph.context,
+            embeddings,
+            self.model.log_scores(embeddings, embeddings).cpu().numpy(),
+        )
+        return Planner(graph, self.model, self.weight, self.config, self.device), len(z)
+
+    @torch.no_grad()
     def log_p_to_plan(self, z_obs: torch.Tensor, plan: VisualPlan) -> np.ndarray:
         """log p(o -> plan[m]) for every plan image, normalised over the graph's nodes and the plan."""
         to_nodes = self.model.log_scores(z_obs[None], self.graph.embeddings)[0]

@@ -1,3 +1,5 @@
+from __future__ import annotations
+
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -190,6 +192,19 @@ class StuckPlanner:
     def log_p_to_plan(self, z: torch.Tensor, plan: VisualPlan) -> np.ndarray:
         return np.full(len(plan.nodes), -50.0)
 
+    def with_nodes(self, images: np.ndarray) -> tuple[StuckPlanner, int]:
+        size = self.size + len(images)
+        blank = np.zeros((size, 32, 32, 3), np.uint8)
+        grown = Graph(blank, self.graph.context, torch.zeros(size, 1), np.zeros((size, size)))
+        return type(self)(grown, self.calls), len(images)
+
+
+class TwoNodesBetween:
+    """Stands in for the refiner: two blank images between any two."""
+
+    def between(self, first: np.ndarray, second: np.ndarray) -> np.ndarray:
+        return np.zeros((2, 32, 32, 3), np.uint8)
+
 
 class StuckOnGoalPlanner(StuckPlanner):
     """Like StuckPlanner, but the observation links to every waypoint and never to the goal."""
@@ -209,6 +224,7 @@ def stuck_episode(
     planner_type: type[StuckPlanner] = StuckPlanner,
     densify: Callable[[], StuckPlanner] | None = None,
     densify_after: int = 2,
+    refiner: TwoNodesBetween | None = None,
 ) -> tuple[Episode, StuckPlanner]:
     """12 steps on a plan the controller never advances along, replanning after every 3."""
     planner = stuck_planner(planner_type)
@@ -223,7 +239,7 @@ def stuck_episode(
     )
     inverse = InverseModel(32, (8,), 2, 0.05)
     task = held_out_task(domain, "test", 0)
-    episode = run_episode(domain, task, planner, inverse, config, CPU, densify)  # type: ignore[arg-type]
+    episode = run_episode(domain, task, planner, inverse, config, CPU, densify, refiner)  # type: ignore[arg-type]
     domain.close()
     return episode, planner
 
@@ -236,6 +252,13 @@ def test_the_second_stall_switches_to_a_denser_graph_once() -> None:
     assert episode.densified_at == 6 and episode.avoided == [0]
     assert [plan.nodes[0] for plan in episode.plans] == [10, 10, 20, 20]
     assert episode.summary()["densified"] is True
+
+
+def test_each_stall_adds_the_refiners_nodes_and_the_next_plan_is_made_over_them() -> None:
+    episode, _ = stuck_episode(avoid_stalled=True, refiner=TwoNodesBetween(), densify_after=0)
+    assert episode.refined_nodes == 6 and episode.summary()["refined_nodes"] == 6
+    assert [plan.nodes[0] for plan in episode.plans] == [10, 12, 14, 16]
+    assert episode.avoided == [0, 1, 2]
 
 
 def test_densification_is_off_at_zero_stalls() -> None:
