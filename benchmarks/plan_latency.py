@@ -5,9 +5,12 @@ best; embed includes the plausibility scores, and the graph holds the samples ab
 pays for all four; a second plan in a known context reuses the graph artifact and only embeds
 start and goal, scores their rows and columns, and searches. The figure of merit is the ratio of the two,
 measured in the same run. Uses the newest cvae and connectivity artifacts of a store (default: the networks
-of the quick preset with random weights, which cost the same to run).
+of the quick preset with random weights, which cost the same to run). With `--refine-nodes K` it also times
+what an episode's stall adds with `--refine-nodes K`: K nodes hallucinated between start and goal, added to
+the graph, and the plan over the grown graph, as a ratio to the new-context plan.
 
     python benchmarks/plan_latency.py [--store DIR] [--connectivity ID] [--samples 300 1000] [--repeats 5]
+        [--domain wall] [--refine-nodes 100]
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import numpy as np
 import torch
 
 from artifacts.store import Store
-from stages.core.config import CpcConfig, CvaeConfig, HallucinateConfig, PlanConfig
+from stages.core.config import CpcConfig, CvaeConfig, ExecuteConfig, HallucinateConfig, PlanConfig
 from stages.core.precision import PRECISIONS, prepare, resolve
 from stages.core.presets import preset_config
 from stages.data.images import resize
@@ -35,6 +38,7 @@ from stages.nets.load import load_connectivity, load_cvae
 from stages.planning.build_graph import embed, plausible_nodes
 from stages.planning.hallucinate import draw_nodes
 from stages.planning.planner import Graph, Planner
+from stages.planning.refine import Refiner
 
 CPU = torch.device("cpu")
 T = TypeVar("T")
@@ -92,9 +96,9 @@ def plausible_embeddings(
     return z[nodes], nodes
 
 
-def task_images(size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Context, start and goal of block-wall test task 0 at the networks' resolution."""
-    domain = make_domain("wall")
+def task_images(size: int, name: str = "wall") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Context, start and goal of a domain's test task 0 at the networks' resolution."""
+    domain = make_domain(name)
     context, start, goal = (resize(im, size) for im in render_task(domain, held_out_task(domain, "test", 0)))
     domain.close()
     return context, start, goal
@@ -107,6 +111,7 @@ def latency_row(
     n: int,
     repeats: int,
     precision: str,
+    refine_nodes: int = 0,
 ) -> str:
     """One line of the table: the median of each part after a warm-up, in ms."""
     context, start, goal = images
@@ -121,7 +126,20 @@ def latency_row(
     known = float(np.median([timed(lambda: planner.plan(start, goal))[1] for _ in range(repeats)]))
     total = sum(median.values())
     row = [*(median[k] * 1e3 for k in ("hallucinate", "embed", "score", "search")), total * 1e3, known * 1e3]
-    return f"{n:>11} {planner.size:>11} " + " ".join(f"{v:>11.1f}" for v in row) + f" {total / known:>11.1f}"
+    line = f"{n:>11} {planner.size:>11} " + " ".join(f"{v:>11.1f}" for v in row) + f" {total / known:>11.1f}"
+    if not refine_nodes:
+        return line
+    refiner = Refiner.of(cvae, context, ExecuteConfig(refine_nodes=refine_nodes), 0, CPU)
+    refine = float(np.median([refinement_seconds(planner, refiner, start, goal) for _ in range(repeats)]))
+    return line + f" {refine * 1e3:>11.1f} {refine / total:>11.3f}"
+
+
+def refinement_seconds(planner: Planner, refiner: Refiner, start: np.ndarray, goal: np.ndarray) -> float:
+    """What one stall's refinement costs: the nodes between start and goal, the grown graph, its plan."""
+    started = time.perf_counter()
+    grown, _ = planner.with_nodes(refiner.between(start, goal))
+    grown.plan(start, goal)
+    return time.perf_counter() - started
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -131,18 +149,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--samples", type=int, nargs="+", default=[300, 1000])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--precision", choices=PRECISIONS, default="auto")
+    parser.add_argument("--domain", default="wall", help="Whose test task 0 is planned.")
+    parser.add_argument("--refine-nodes", type=int, default=0, help="Also time one stall's refinement.")
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     precision = resolve(args.precision, "cpu")
     cvae, cpc = networks(args.store, args.connectivity)
     prepare(cvae, precision)
     print(f"precision: {precision}")
-    images = task_images(cvae.hparams["image_size"])
+    images = task_images(cvae.hparams["image_size"], args.domain)
     columns = ("samples", "nodes", "hallucinate", "embed", "score", "search", "new ctx", "known", "ratio")
-    print(" ".join(f"{c:>11}" for c in columns))
+    refine_columns = ("refine", "refine/new") if args.refine_nodes else ()
+    print(" ".join(f"{c:>11}" for c in (*columns, *refine_columns)))
     for n in args.samples:
-        print(latency_row(cvae, cpc, images, n, args.repeats, precision))
+        print(latency_row(cvae, cpc, images, n, args.repeats, precision, args.refine_nodes))
     print("times in ms (median after a warm-up); ratio = new-context plan / known-context plan")
+    if args.refine_nodes:
+        print(f"refine: {args.refine_nodes} nodes between start and goal, the grown graph and its plan")
     return 0
 
 

@@ -97,6 +97,18 @@ def test_plan_latency_prints_one_row_of_finite_times(wall_store: Store, capsys) 
     assert new_context == pytest.approx(hallucinate + embed + score + search, abs=0.2)
 
 
+def test_plan_latency_times_a_stalls_refinement_against_the_new_context_plan(
+    wall_store: Store, capsys
+) -> None:
+    plan_latency = script("benchmarks", "plan_latency")
+    argv = ["--store", str(wall_store.root), "--samples", "16", "--repeats", "1", "--refine-nodes", "8"]
+    assert plan_latency.main(argv) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines() if line.split()[:1] == ["16"]]
+    assert len(rows) == 1 and len(rows[0]) == 11
+    new_context, refine, ratio = float(rows[0][6]), float(rows[0][9]), float(rows[0][10])
+    assert refine > 0 and ratio == pytest.approx(refine / new_context, rel=0.05, abs=0.002)
+
+
 def test_throughput_times_every_part(capsys) -> None:
     script("benchmarks", "plan_latency")  # throughput imports it as a neighbour
     throughput = script("benchmarks", "throughput")
