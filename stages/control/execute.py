@@ -35,6 +35,7 @@ def run_tasks(
     if models.inverse is None:
         raise HtmError("executing a plan needs an inverse model; pass --inverse")
     inverse = load_inverse(models.inverse, device)
+    refining_cvae = load_cvae(models.cvae, device) if settings.execute.refine_nodes and models.cvae else None
 
     def run_one(domain: Domain, task: Task) -> Episode:
         context_image, _, _ = render_task(domain, task)
@@ -43,7 +44,9 @@ def run_tasks(
         planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
         prepare_seconds = time.perf_counter() - started
         densify = denser_planner(store, models, context_image, settings, device)
-        refiner = local_refiner(models, context_image, settings, device)
+        refiner = None
+        if refining_cvae is not None:
+            refiner = Refiner.of(refining_cvae, context_image, settings.execute, settings.seed, device)
         episode = run_episode(domain, task, planner, inverse, settings.execute, device, densify, refiner)
         episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images
         return episode
@@ -67,16 +70,6 @@ def denser_planner(
         return make_planner(nodes.info, graph.info, models.connectivity, dense.plan, device)
 
     return build
-
-
-def local_refiner(
-    models: Models, context_image: np.ndarray, settings: PlanningSettings, device: torch.device
-) -> Refiner | None:
-    """What hallucinates nodes at an episode's stalls (None when off or without a CVAE)."""
-    if not settings.execute.refine_nodes or models.cvae is None:
-        return None
-    cvae = load_cvae(models.cvae, device)
-    return Refiner.of(cvae, context_image, settings.execute, settings.seed, device)
 
 
 def write_episode(group: h5py.Group, episode: Episode, with_frames: bool) -> None:

@@ -127,6 +127,19 @@ def test_tasks_in_one_context_share_its_graph(tiny_pipeline, tmp_path: Path) -> 
     assert len(store.list_artifacts("nodes")) == 1 and len(store.list_artifacts("graph")) == 1
 
 
+def test_stalls_grow_the_tasks_graph_with_the_cvaes_nodes_between(tiny_pipeline, tmp_path: Path) -> None:
+    """Stalls every 2 steps on the tiny models: each adds nodes between observation and waypoint, so the
+    episode's last plan is made over more nodes than its graph artifact holds."""
+    store = tiny_pipeline.copy_store(tmp_path / "store")
+    task = held_out_task(make_domain("wall"), "test", 0)
+    models = Models(tiny_pipeline.cvae, tiny_pipeline.connectivity, tiny_pipeline.inverse)
+    config = settings(max_steps=8, stall_steps=2, refine_nodes=6, densify_after=0)
+    [episode] = run_tasks(store, [task], models, config, CPU)
+    graph_nodes = len(episode.graph_images)
+    assert 0 < episode.refined_nodes <= 6 * (len(episode.plans) - 1)
+    assert episode.plans[-1].nodes[0] == graph_nodes + episode.refined_nodes
+
+
 class LineModel:
     """A stand-in energy model on a line: an image's z is its first pixel's brightness, and
     log f(a -> b) = -50 (z_a - z_b)^2, so only near neighbours are strongly linked."""
