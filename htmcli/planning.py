@@ -51,6 +51,7 @@ EXECUTE_OPTIONS = (
         avoid_alike=None,
         densify_after=0,
         refine_nodes=0,
+        refine_draws=0,
     ),
     ConfigOption(ExecuteConfig, "densify_factor", 1, strictly=True),
     ConfigOption(ExecuteConfig, "refine_spread", 0),

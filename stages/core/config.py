@@ -286,6 +286,10 @@ class ExecuteConfig:
     refine_spread: float = 0.5
     """How far the refining nodes stray from the line between the two latents, in the prior's standard
     deviations."""
+    refine_draws: int = 0
+    """0: the refining nodes lie between the two latents. n > 0: draw n images from the CVAE's prior
+    instead and keep the refine_nodes that the energy model links most strongly from the observation or
+    to the waypoint."""
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ KEYLESS: dict[str, Any] = {
     "foreground_weight": 1.0,
     "refine_nodes": 0,
     "refine_spread": 0.5,
+    "refine_draws": 0,
     "history": 0,
 }
 """Settings left out of cache keys at these values (see `as_params`)."""

@@ -12,12 +12,15 @@ from stages.core.config import ExecuteConfig
 from stages.data.images import resize
 from stages.nets.cvae import CVAE
 from stages.nets.layers import to_tensor, to_uint8
+from stages.planning.planner import Planner
 
 
 @dataclass
 class Refiner:
-    """Hallucinates images between two: decodes latents spread evenly along the segment between the
-    posterior means of the two images, each moved by the prior's spread times `spread`."""
+    """Hallucinates images for the edge between two: with no `draws`, decodes latents spread evenly along
+    the segment between the posterior means of the two images, each moved by the prior's spread times
+    `spread`; with `draws`, draws that many images from p(o | c) and keeps the `count` that the energy model
+    links most strongly from the first or to the second."""
 
     cvae: CVAE
     context: torch.Tensor
@@ -25,6 +28,7 @@ class Refiner:
     count: int
     spread: float
     generator: torch.Generator
+    draws: int = 0
 
     @classmethod
     def of(
@@ -33,7 +37,22 @@ class Refiner:
         size = int(cvae.hparams["image_size"])
         context = to_tensor(resize(context_image, size)[None], device)
         generator = torch.Generator(device=device).manual_seed(seed)
-        return cls(cvae, context, config.refine_nodes, config.refine_spread, generator)
+        return cls(cvae, context, config.refine_nodes, config.refine_spread, generator, config.refine_draws)
+
+    def nodes_for(self, first: np.ndarray, second: np.ndarray, planner: Planner) -> np.ndarray:
+        """uint8 images (at most count, H, W, 3) for the edge from `first` to `second` of `planner`."""
+        if not self.draws:
+            return self.between(first, second)
+        return self.linked_draws(first, second, planner)
+
+    @torch.no_grad()
+    def linked_draws(self, first: np.ndarray, second: np.ndarray, planner: Planner) -> np.ndarray:
+        drawn = to_uint8(self.cvae.sample(self.context, self.draws, self.generator).float())
+        z, ends = planner.embed(drawn), planner.embed(np.stack([first, second]))
+        from_first = planner.model.log_scores(ends[:1], z)[0]
+        to_second = planner.model.log_scores(z, ends[1:])[:, 0]
+        link = torch.maximum(from_first, to_second)
+        return drawn[torch.argsort(link, descending=True)[: self.count].cpu().numpy()]
 
     @torch.no_grad()
     def between(self, first: np.ndarray, second: np.ndarray) -> np.ndarray:

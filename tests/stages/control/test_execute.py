@@ -215,7 +215,7 @@ class StuckPlanner:
 class TwoNodesBetween:
     """Stands in for the refiner: two blank images between any two."""
 
-    def between(self, first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    def nodes_for(self, first: np.ndarray, second: np.ndarray, planner: object) -> np.ndarray:
         return np.zeros((2, 32, 32, 3), np.uint8)
 
 

@@ -79,3 +79,19 @@ def test_added_nodes_follow_the_graphs_own_and_only_the_plausible_are_kept() -> 
     np.testing.assert_allclose(refined.graph.log_scores[:2, :2], graph.log_scores, rtol=1e-6)
     assert refined.plan(grey(0.4), grey(0.8)).nodes == [3, 2, 4]
     assert planner.size == 2
+
+
+class GreyLevels:
+    """Stands in for the CVAE: its n draws are uniform grey images at levels 0, 1/(n-1), ..., 1."""
+
+    def sample(self, context: torch.Tensor, n: int, generator: torch.Generator) -> torch.Tensor:
+        return torch.linspace(0, 1, n)[:, None, None, None].expand(n, 3, 8, 8)
+
+
+def test_drawn_nodes_are_those_linked_most_strongly_from_the_first_end_or_to_the_second() -> None:
+    draws = Refiner(GreyLevels(), torch.zeros(1, 3, 8, 8), 3, 0.0, torch.Generator(), draws=11)  # type: ignore[arg-type]
+    z = torch.tensor([[0.5]])
+    graph = Graph(grey(0.5)[None], grey(0), z, np.zeros((1, 1)))
+    planner = Planner(graph, PlausibleLine(), "density", PlanConfig(), CPU)  # type: ignore[arg-type]
+    kept = draws.nodes_for(grey(0.12), grey(0.91), planner)
+    assert sorted(round(float(level), 1) for level in kept[:, 0, 0, 0] / 255) == [0.1, 0.2, 0.9]
