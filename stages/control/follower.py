@@ -119,8 +119,8 @@ def run_episode(
             elif is_stalled:
                 region = stalled_region(planner, plan, follower, config.avoid_alike)
                 if refiner is not None:
-                    images = refiner.nodes_for(obs, plan.images[follower.target], planner)
-                    planner = follower.planner = refined(episode, planner, images)
+                    extra = refiner.nodes_for(obs, plan.images[follower.target], planner)
+                    planner = follower.planner = refined(episode, planner, extra)
                 if config.avoid_stalled:
                     episode.avoided.extend(n for n in region if n not in set(episode.avoided))
             plan, stalled = replan(obs), 0
