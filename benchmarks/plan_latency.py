@@ -6,11 +6,12 @@ pays for all four; a second plan in a known context reuses the graph artifact an
 start and goal, scores their rows and columns, and searches. The figure of merit is the ratio of the two,
 measured in the same run. Uses the newest cvae and connectivity artifacts of a store (default: the networks
 of the quick preset with random weights, which cost the same to run). With `--refine-nodes K` it also times
-what an episode's stall adds with `--refine-nodes K`: K nodes hallucinated between start and goal, added to
-the graph, and the plan over the grown graph, as a ratio to the new-context plan.
+what an episode's stall adds with `--refine-nodes K`: K nodes hallucinated for start -> goal, added to
+the graph, and the plan over the grown graph, as a ratio to the new-context plan (`--refine-draws N`: the
+K of N prior draws that the energy model links most strongly to start or goal).
 
     python benchmarks/plan_latency.py [--store DIR] [--connectivity ID] [--samples 300 1000] [--repeats 5]
-        [--domain wall] [--refine-nodes 100]
+        [--domain wall] [--refine-nodes 30] [--refine-draws 500]
 """
 
 from __future__ import annotations
@@ -112,6 +113,7 @@ def latency_row(
     repeats: int,
     precision: str,
     refine_nodes: int = 0,
+    refine_draws: int = 0,
 ) -> str:
     """One line of the table: the median of each part after a warm-up, in ms."""
     context, start, goal = images
@@ -129,7 +131,8 @@ def latency_row(
     line = f"{n:>11} {planner.size:>11} " + " ".join(f"{v:>11.1f}" for v in row) + f" {total / known:>11.1f}"
     if not refine_nodes:
         return line
-    refiner = Refiner.of(cvae, context, ExecuteConfig(refine_nodes=refine_nodes), 0, CPU)
+    config = ExecuteConfig(refine_nodes=refine_nodes, refine_draws=refine_draws)
+    refiner = Refiner.of(cvae, context, config, 0, CPU)
     refine = float(np.median([refinement_seconds(planner, refiner, start, goal) for _ in range(repeats)]))
     return line + f" {refine * 1e3:>11.1f} {refine / total:>11.3f}"
 
@@ -137,7 +140,7 @@ def latency_row(
 def refinement_seconds(planner: Planner, refiner: Refiner, start: np.ndarray, goal: np.ndarray) -> float:
     """What one stall's refinement costs: the nodes between start and goal, the grown graph, its plan."""
     started = time.perf_counter()
-    grown, _ = planner.with_nodes(refiner.between(start, goal))
+    grown, _ = planner.with_nodes(refiner.nodes_for(start, goal, planner))
     grown.plan(start, goal)
     return time.perf_counter() - started
 
@@ -151,6 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--precision", choices=PRECISIONS, default="auto")
     parser.add_argument("--domain", default="wall", help="Whose test task 0 is planned.")
     parser.add_argument("--refine-nodes", type=int, default=0, help="Also time one stall's refinement.")
+    parser.add_argument("--refine-draws", type=int, default=0, help="Its prior draws (0: between the ends).")
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     precision = resolve(args.precision, "cpu")
@@ -162,10 +166,15 @@ def main(argv: list[str] | None = None) -> int:
     refine_columns = ("refine", "refine/new") if args.refine_nodes else ()
     print(" ".join(f"{c:>11}" for c in (*columns, *refine_columns)))
     for n in args.samples:
-        print(latency_row(cvae, cpc, images, n, args.repeats, precision, args.refine_nodes))
+        print(
+            latency_row(cvae, cpc, images, n, args.repeats, precision, args.refine_nodes, args.refine_draws)
+        )
     print("times in ms (median after a warm-up); ratio = new-context plan / known-context plan")
     if args.refine_nodes:
-        print(f"refine: {args.refine_nodes} nodes between start and goal, the grown graph and its plan")
+        source = (
+            f"the most linked of {args.refine_draws} prior draws" if args.refine_draws else "between the ends"
+        )
+        print(f"refine: {args.refine_nodes} nodes for start -> goal ({source}), the grown graph and its plan")
     return 0
 
 

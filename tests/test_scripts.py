@@ -102,6 +102,7 @@ def test_plan_latency_times_a_stalls_refinement_against_the_new_context_plan(
 ) -> None:
     plan_latency = script("benchmarks", "plan_latency")
     argv = ["--store", str(wall_store.root), "--samples", "16", "--repeats", "1", "--refine-nodes", "8"]
+    argv += ["--refine-draws", "20"]
     assert plan_latency.main(argv) == 0
     rows = [line.split() for line in capsys.readouterr().out.splitlines() if line.split()[:1] == ["16"]]
     assert len(rows) == 1 and len(rows[0]) == 11
