@@ -59,10 +59,13 @@ class Follower:
     @torch.no_grad()
     def act(self, obs: np.ndarray, plan: VisualPlan) -> np.ndarray:
         target = plan.images[self.advance(obs, plan)]
-        previous = obs if self.previous is None else self.previous
-        self.previous = obs
-        batch = to_tensor(resize(np.stack([obs, target, previous]), self.size), self.device)
-        return self.inverse(batch[:1], batch[1:2], self.context, batch[2:])[0].cpu().numpy()
+        images = [obs, target]
+        if self.inverse.history:
+            images.append(obs if self.previous is None else self.previous)
+            self.previous = obs
+        batch = to_tensor(resize(np.stack(images), self.size), self.device)
+        previous = batch[2:] if self.inverse.history else None
+        return self.inverse(batch[:1], batch[1:2], self.context, previous)[0].cpu().numpy()
 
 
 def stalled_region(planner: Planner, plan: VisualPlan, follower: Follower, alike: bool) -> list[int]:
@@ -117,12 +120,15 @@ def run_episode(
             if densify is not None and is_stalled and stalls == config.densify_after:
                 planner = follower.planner = switch_to_denser(episode, densify, step)
             elif is_stalled:
-                region = stalled_region(planner, plan, follower, config.avoid_alike)
+                region = (
+                    stalled_region(planner, plan, follower, config.avoid_alike)
+                    if config.avoid_stalled
+                    else []
+                )
                 if refiner is not None:
                     extra = refiner.nodes_for(obs, plan.images[follower.target], planner)
                     planner = follower.planner = refined(episode, planner, extra)
-                if config.avoid_stalled:
-                    episode.avoided.extend(n for n in region if n not in set(episode.avoided))
+                episode.avoided.extend(n for n in region if n not in set(episode.avoided))
             plan, stalled = replan(obs), 0
             last_target = follower.target
         action = follower.act(obs, plan)

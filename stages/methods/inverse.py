@@ -38,9 +38,10 @@ def drive_to_goal(domain: Domain, task: Task, inverse: InverseModel, limits: Lim
         if domain.distance(episode.states[-1], task.goal) <= limits.stop_threshold:
             break
         obs = to_tensor(resize(episode.observations[-1], size)[None], device)
-        previous = to_tensor(
-            resize(episode.observations[max(len(episode.observations) - 2, 0)], size)[None], device
-        )
+        previous = None
+        if inverse.history:
+            before = episode.observations[max(len(episode.observations) - 2, 0)]
+            previous = to_tensor(resize(before, size)[None], device)
         action = inverse(obs, goal, context, previous)[0].cpu().numpy().astype(np.float32)
         episode.actions.append(action)
         episode.states.append(domain.step(action).copy())

@@ -25,10 +25,10 @@ def inverse_batch(
     bound: float,
     device: torch.device,
     rows: slice = slice(None),
-) -> tuple[torch.Tensor, ...]:
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor | None]:
     """(obs, target, context, label, previous) of the `rows` of n drawn: the label is the summed action of
     the k steps, clipped; previous is the observation a step before obs (obs itself at a trajectory's
-    start)."""
+    start), read only with `config.history` (None without)."""
     c, j, t, k = (part[rows] for part in frames.sample_index(rng, n, config.max_k))
     steps = torch.arange(frames.length)
     mask = (steps[None] >= torch.as_tensor(t)[:, None]) & (steps[None] < torch.as_tensor(t + k)[:, None])
@@ -38,7 +38,7 @@ def inverse_batch(
         float_images(frames.observations[c, j, t + k], device),
         float_images(frames.contexts[c], device),
         summed.to(device),
-        float_images(frames.observations[c, j, np.maximum(t - 1, 0)], device),
+        float_images(frames.observations[c, j, np.maximum(t - 1, 0)], device) if config.history else None,
     )
 
 
