@@ -52,6 +52,7 @@ EXECUTE_OPTIONS = (
         densify_after=0,
         refine_nodes=0,
         refine_draws=0,
+        turn_at_goal=None,
     ),
     ConfigOption(ExecuteConfig, "densify_factor", 1, strictly=True),
     ConfigOption(ExecuteConfig, "refine_spread", 0),

@@ -65,6 +65,8 @@ class Episode:
     """The step at which repeated stalls switched the episode to a denser graph (None: never)."""
     refined_nodes: int = 0
     """Nodes added to the graph between the observation and the waypoint at the episode's stalls."""
+    turn_steps: int = 0
+    """Steps whose torques turned the agent onto the goal's orientation (`turn_at_goal`)."""
 
     @property
     def steps(self) -> int:
@@ -96,6 +98,7 @@ class Episode:
             "avoided": len(self.avoided),
             "densified": self.densified_at is not None,
             "refined_nodes": self.refined_nodes,
+            "turn_steps": self.turn_steps,
             **self.labels,
             **{name: round(self.mean_score(name), 4) for name in SCORE_NAMES},
         }

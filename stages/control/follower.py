@@ -9,6 +9,7 @@ import numpy as np
 import torch
 
 from stages.control.episode import Episode, Limits, begin_episode, score_outcome
+from stages.control.turning import CommittedTurn
 from stages.core.config import ExecuteConfig
 from stages.data.images import resize
 from stages.data.tasks import Task
@@ -108,6 +109,8 @@ def run_episode(
         follower.target = 1
         return plan
 
+    goal_turn = domain.spec.goal_turn if config.turn_at_goal else None
+    turner = CommittedTurn(goal_turn) if goal_turn is not None else None
     obs = resize(images.start, size)
     plan = replan(obs)
     stalled, stalls, last_target = 0, 0, follower.target
@@ -132,7 +135,11 @@ def run_episode(
             plan, stalled = replan(obs), 0
             last_target = follower.target
         action = follower.act(obs, plan)
-        stalled = 0 if follower.target > last_target else stalled + 1
+        turning = False
+        if turner is not None and follower.target == len(plan.nodes) - 1:
+            action, turning = turner.adjust(action, episode.observations[-1], images.goal)
+            episode.turn_steps += turning
+        stalled = 0 if follower.target > last_target or turning else stalled + 1
         last_target = follower.target
         episode.actions.append(action.astype(np.float32))
         episode.states.append(domain.step(action).copy())

@@ -36,6 +36,20 @@ SCORE_NAMES = tuple(f.name for f in fields(PlanScores))
 
 
 @dataclass(frozen=True)
+class GoalTurn:
+    """How a domain whose agent turns reads, from two images, the turn that remains to the goal's
+    orientation, and how it asks for that turn in an action (the controller's `turn_at_goal`)."""
+
+    measure: Callable[[np.ndarray, np.ndarray], float | None]
+    """(observation, goal), uint8 (h, w, 3) at the domain's image size -> the turn (radians,
+    counter-clockwise, in (-pi, pi], the shorter way where the shape's symmetries allow several) that
+    would bring the agent onto the goal's orientation where it lies at the goal's position; None where it
+    does not, or where the images cannot tell."""
+    apply: Callable[[np.ndarray, float], np.ndarray]
+    """(action, turn) -> the action with its turning components replaced by those asking for `turn`."""
+
+
+@dataclass(frozen=True)
 class DomainSpec:
     """The fixed facts of a domain and its defaults, known without building its simulator."""
 
@@ -81,6 +95,9 @@ class DomainSpec:
     anchor_strata: Callable[[np.ndarray], np.ndarray] | None = None
     """Integer labels of states (..., state_dim) by kind of frame (arm: 0 block held, 1 lying free), from
     which the energy model's `balanced_anchors` draws equally; None for a domain without them."""
+    goal_turn: GoalTurn | None = None
+    """Reads the turn left to the goal's orientation from images (insertion); None for a domain whose agent
+    does not turn."""
 
 
 class Domain(Protocol):

@@ -22,6 +22,7 @@ def aggregate(episodes: list[Episode]) -> dict[str, float]:
     summary["steps"] = float(np.mean([e.steps for e in episodes]))
     summary["densified_rate"] = float(np.mean([e.densified_at is not None for e in episodes]))
     summary["refined_nodes"] = float(np.mean([e.refined_nodes for e in episodes]))
+    summary["turn_steps"] = float(np.mean([e.turn_steps for e in episodes]))
     for group, members in label_groups(episodes).items():
         summary[f"{group}_tasks"] = len(members)
         summary[f"{group}_success_rate"] = (

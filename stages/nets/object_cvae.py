@@ -15,7 +15,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from stages.nets.cvae import CVAE
+from stages.nets.cvae import CVAE, in_chunks
 from stages.nets.layers import LOGVAR_RANGE, ConvEncoder, gaussian_kl, weighted_squares
 
 AGENT_DISTANCE = 0.1
@@ -128,7 +128,9 @@ class ObjectCVAE(CVAE):
     def _render_prior(self, n: int, context: torch.Tensor, generator: torch.Generator | None) -> torch.Tensor:
         """n poses from the prior, each rendered in the shared context or in its own."""
         noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
-        return self.render(self._prior_sample(noise), context)
+        z = self._prior_sample(noise)
+        shared = len(context) == 1
+        return in_chunks(lambda i, j: self.render(z[i:j], context if shared else context[i:j]), n)
 
     @torch.no_grad()
     def sample(self, context: torch.Tensor, n: int, generator: torch.Generator | None = None) -> torch.Tensor:

@@ -6,11 +6,13 @@ import numpy as np
 
 from stages.core.config import CollectConfig, CvaeConfig, InverseConfig
 from stages.domains.base import DomainSpec
+from stages.domains.insertion.goal_turn import goal_turn
 from stages.domains.insertion.scores import blue_mask
 from stages.domains.insertion.shapes import MAX_CELLS
 from stages.domains.insertion.turned import turned_in_place
 from stages.domains.moved_pixels import shifted_far
 
+ACTION_BOUND = 0.05
 CONTEXT_DIM = 1 + 2 * MAX_CELLS
 """A shape as a vector: its cell count, then the (x, y) of each cell, zero-padded."""
 
@@ -31,7 +33,7 @@ def _shape_moved(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 SPEC = DomainSpec(
     name="insertion",
     action_dim=4,
-    action_bound=0.05,
+    action_bound=ACTION_BOUND,
     context_dim=CONTEXT_DIM,
     state_dim=3,
     image_size=64,
@@ -41,6 +43,7 @@ SPEC = DomainSpec(
     data_revision=1,
     agent_colour="blue",
     altered=turned_in_place,
+    goal_turn=goal_turn(ACTION_BOUND),
     sensitivity_copies={"turned": turned_in_place, "moved": _shape_moved},
     presets={
         "tiny": {CvaeConfig: _OBJECT_DECODER},

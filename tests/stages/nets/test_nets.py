@@ -3,10 +3,10 @@ import torch
 from stages.core.config import CvaeConfig, InverseConfig
 from stages.core.params import as_params
 from stages.core.precision import autocast, prepare
-from stages.nets.cvae import CVAE
+from stages.nets.cvae import CVAE, DECODE_CHUNK
 from stages.nets.factory import build
 from stages.nets.inverse import InverseModel
-from stages.nets.layers import foreground_weights, weighted_squares
+from stages.nets.layers import LOGVAR_RANGE, foreground_weights, weighted_squares
 
 
 def decode(cvae: CVAE, z: torch.Tensor, context: torch.Tensor, shared: bool) -> torch.Tensor:
@@ -88,3 +88,22 @@ def test_an_inverse_model_with_history_reads_the_previous_observation_and_is_reb
         assert torch.equal(rebuilt(obs, target, context, before), moving)
     assert "history" not in InverseModel(16, (8, 16), 2, 1.0).hparams
     assert "history" not in as_params(InverseConfig()) and as_params(InverseConfig(history=1))["history"] == 1
+
+
+def test_many_samples_are_decoded_in_chunks_into_the_images_of_one_pass() -> None:
+    torch.manual_seed(0)
+    cvae = CVAE(32, 4, (8, 16, 32)).eval()
+    context, n = torch.rand(1, 3, 32, 32), DECODE_CHUNK * 2 + 7
+    with torch.no_grad():
+        images = cvae.sample(context, n, torch.Generator().manual_seed(3))
+        h = cvae.context_encoder(context)
+        p_mu, p_logvar = cvae.prior(h).chunk(2, dim=1)
+        noise = torch.randn(n, 4, generator=torch.Generator().manual_seed(3))
+        z = p_mu + noise * (0.5 * p_logvar.clamp(*LOGVAR_RANGE)).exp()
+        one_pass = decode(cvae, z, context, True)
+        errors = cvae.reencoding_error(images, context)
+        recon = cvae.reconstruct(images, context.expand(n, -1, -1, -1))
+        one_pass_errors = ((recon - images) ** 2).flatten(1).sum(1)
+    assert images.shape == (n, 3, 32, 32)
+    assert torch.allclose(images, one_pass, atol=1e-6)
+    assert torch.allclose(errors, one_pass_errors, rtol=1e-4, atol=1e-6)

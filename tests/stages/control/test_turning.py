@@ -1,0 +1,114 @@
+"""One way of turning, kept near a half turn where the measured turn flips sign."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from stages.control.episode import Episode
+from stages.control.follower import run_episode
+from stages.control.turning import CommittedTurn
+from stages.core.config import ExecuteConfig
+from stages.data.tasks import Task
+from stages.domains import make_domain
+from stages.domains.base import GoalTurn
+from stages.domains.insertion.domain import encode_shape
+from stages.planning.planner import Graph, VisualPlan
+from tests.helpers import CPU
+
+OBS = GOAL = np.zeros((8, 8, 3), np.uint8)
+
+
+def turner_reading(turns: list[float | None]) -> CommittedTurn:
+    readings = iter(turns)
+    return CommittedTurn(
+        GoalTurn(measure=lambda obs, goal: next(readings), apply=lambda action, turn: np.array([turn]))
+    )
+
+
+def asked(turner: CommittedTurn, steps: int) -> list[float | None]:
+    out: list[float | None] = []
+    for _ in range(steps):
+        action, turning = turner.adjust(np.array([7.0]), OBS, GOAL)
+        out.append(float(action[0]) if turning else None)
+    return out
+
+
+def test_near_a_half_turn_the_first_way_is_kept() -> None:
+    turner = turner_reading([3.0, -3.1, 3.1, -2.9])
+    assert asked(turner, 4) == [3.0, 3.1, 3.1, 2.9]
+
+
+def test_a_clear_turn_is_taken_the_way_it_is_measured() -> None:
+    turner = turner_reading([3.0, -1.0, 0.5])
+    assert asked(turner, 3) == [3.0, -1.0, 0.5]
+
+
+def test_small_turns_and_unread_ones_leave_the_action_alone() -> None:
+    turner = turner_reading([None, 0.1, -0.05])
+    assert asked(turner, 3) == [None, None, None]
+
+
+def test_a_finished_turn_forgets_its_way() -> None:
+    turner = turner_reading([-3.0, 0.0, 3.0])
+    assert asked(turner, 3) == [-3.0, None, 3.0]
+
+
+class GoalOnlyPlanner:
+    """Plans start -> goal over an empty graph."""
+
+    size = 0
+    graph = Graph(
+        np.zeros((0, 32, 32, 3), np.uint8),
+        np.zeros((32, 32, 3), np.uint8),
+        torch.zeros(0, 1),
+        np.zeros((0, 0)),
+    )
+
+    def plan(self, start: np.ndarray, goal: np.ndarray, avoid: object = ()) -> VisualPlan:
+        return VisualPlan(np.stack([start, goal]), [0, 1], torch.zeros(2, 1), 0.0, 1.0)
+
+    def embed(self, images: np.ndarray) -> torch.Tensor:
+        return torch.zeros(len(images), 1)
+
+    def log_p_to_plan(self, z: torch.Tensor, plan: VisualPlan) -> np.ndarray:
+        return np.zeros(len(plan.nodes))
+
+
+class StillInverse:
+    """An inverse model that never acts."""
+
+    history = 0
+    hparams = {"image_size": 32}
+
+    def __call__(self, *images: torch.Tensor | None) -> torch.Tensor:
+        return torch.zeros(1, 4)
+
+
+LONG_L = encode_shape(np.array([[x, 0] for x in range(5)] + [[3, 1], [4, 1]]))
+"""A 7-cell shape whose half turn leaves its cells 0.13 m from where they were, on average."""
+GOAL = np.array([0.21, 0.0, 0.3], np.float32)
+"""Where the shape turns round in place clear of the wall and the table's edge."""
+
+
+def turned_at_goal_episode(turn_at_goal: bool) -> Episode:
+    """An insertion task that starts at the goal's position turned 2.9 rad from it, under a controller
+    whose inverse model never acts and that replans after 5 steps without progress."""
+    domain = make_domain("insertion")
+    start = GOAL - np.array([0.0, 0.0, 2.9], np.float32)
+    task = Task("insertion", LONG_L, start, GOAL, max_steps=60)
+    config = ExecuteConfig(stall_steps=5, densify_after=0, turn_at_goal=turn_at_goal)
+    episode = run_episode(domain, task, GoalOnlyPlanner(), StillInverse(), config, CPU)  # type: ignore[arg-type]
+    domain.close()
+    return episode
+
+
+def test_the_controller_turns_a_shape_lying_at_the_goal_onto_its_orientation() -> None:
+    episode = turned_at_goal_episode(turn_at_goal=True)
+    assert episode.success and episode.turn_steps > 10
+    assert len(episode.plans) == 1, "steps spent turning are progress, not a stall"
+
+
+def test_without_the_turn_the_still_controller_stays_turned() -> None:
+    episode = turned_at_goal_episode(turn_at_goal=False)
+    assert not episode.success and episode.turn_steps == 0
