@@ -1,4 +1,4 @@
-"""Turning onto the goal's orientation one way, kept until the turn is done."""
+"""Turning onto the goal's orientation one way, kept until the turn is done or blocked."""
 
 from __future__ import annotations
 
@@ -8,29 +8,77 @@ import numpy as np
 
 from stages.domains.base import GoalTurn
 
+ENGAGE_CELLS = 2.0
+"""The turn starts once the agent's centre lies within this many of its cells of the goal's ..."""
+RELEASE_CELLS = 3.0
+"""... and, once started, goes on while it lies within this many (a margin against flickering on and off)."""
 DONE_RAD = 0.15
 """A turn this small is left to the inverse model."""
 EITHER_WAY_RAD = 0.6
 """Within this of a half turn both ways are about as long: the way already taken is kept."""
+WINDOW_STEPS = 5
+"""Steps over which a turn must make progress ..."""
+PROGRESS_RAD = 0.15
+"""... of at least this much (a free step turns by up to 0.08 rad), else it is blocked (a wall, the edge)."""
+PAUSE_STEPS = 40
+"""After both ways were blocked, steps left to the inverse model and the planner before turning again."""
+
+
+def wrapped(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 class CommittedTurn:
-    """Replaces the inverse model's torques by the domain's measured turn to the goal, in one direction:
-    near a half turn, where the measurement may flip sign from one step to the next, the direction first
-    taken is kept until the turn is done."""
+    """Replaces the inverse model's torques by the domain's measured turn to the goal, in one direction.
+
+    Near a half turn, where the measurement may flip sign from one step to the next, the direction first
+    taken is kept until the turn is done. A turn that stops making progress is blocked: it is tried the
+    long way round once, and when that is blocked too, the agent is left to the inverse model and the
+    planner for PAUSE_STEPS steps.
+    """
 
     def __init__(self, goal_turn: GoalTurn) -> None:
         self.goal_turn = goal_turn
+        self.reset()
+        self.paused = 0
+
+    def reset(self) -> None:
         self.direction = 0.0
+        self.long_way = False
+        self.history: list[float] = []
 
     def adjust(
         self, action: np.ndarray, observation: np.ndarray, goal: np.ndarray
     ) -> tuple[np.ndarray, bool]:
         """(the action to take, whether it turns the agent onto the goal's orientation)."""
-        turn = self.goal_turn.measure(observation, goal)
-        if turn is None or abs(turn) < DONE_RAD:
-            self.direction = 0.0
+        if self.paused:
+            self.paused -= 1
             return action, False
-        if self.direction == 0.0 or abs(turn) < math.pi - EITHER_WAY_RAD:
+        reading = self.goal_turn.measure(observation, goal)
+        reach = RELEASE_CELLS if self.direction else ENGAGE_CELLS
+        if reading is None or reading.offset > reach or abs(reading.turn) < DONE_RAD:
+            self.reset()
+            return action, False
+        turn = reading.turn
+        if self.blocked(turn):
+            if self.long_way:
+                self.reset()
+                self.paused = PAUSE_STEPS
+                return action, False
+            self.direction, self.long_way, self.history = -self.direction, True, []
+        elif not self.long_way and (self.direction == 0.0 or abs(turn) < math.pi - EITHER_WAY_RAD):
             self.direction = math.copysign(1.0, turn)
-        return self.goal_turn.apply(action, self.direction * abs(turn)), True
+        self.history.append(turn)
+        return self.goal_turn.apply(action, self.direction * self.left(turn)), True
+
+    def left(self, turn: float) -> float:
+        """How far the agent still has to turn its way (more than a half turn the long way round)."""
+        ahead = self.direction * turn
+        return ahead if ahead > 0 else 2 * math.pi + ahead
+
+    def blocked(self, turn: float) -> bool:
+        """Whether the last WINDOW_STEPS steps turned the agent by less than PROGRESS_RAD their way."""
+        if len(self.history) < WINDOW_STEPS:
+            return False
+        turned = self.direction * wrapped(self.history[-WINDOW_STEPS] - turn)
+        return turned < PROGRESS_RAD

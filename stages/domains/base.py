@@ -36,15 +36,24 @@ SCORE_NAMES = tuple(f.name for f in fields(PlanScores))
 
 
 @dataclass(frozen=True)
-class GoalTurn:
-    """How a domain whose agent turns reads, from two images, the turn that remains to the goal's
-    orientation, and how it asks for that turn in an action (the controller's `turn_at_goal`)."""
+class TurnReading:
+    """What two images show of the turn between the agent in an observation and the agent in the goal."""
 
-    measure: Callable[[np.ndarray, np.ndarray], float | None]
-    """(observation, goal), uint8 (h, w, 3) at the domain's image size -> the turn (radians,
-    counter-clockwise, in (-pi, pi], the shorter way where the shape's symmetries allow several) that
-    would bring the agent onto the goal's orientation where it lies at the goal's position; None where it
-    does not, or where the images cannot tell."""
+    turn: float
+    """Radians, counter-clockwise, in (-pi, pi]: the turn that brings the observation's agent onto the
+    goal's orientation (the shorter way where the agent's symmetries allow several)."""
+    offset: float
+    """How far the observation's agent lies from the goal's position, in the agent's own cells."""
+
+
+@dataclass(frozen=True)
+class GoalTurn:
+    """How a domain whose agent turns reads the turn left to the goal's orientation from two images, and
+    how it asks for a turn in an action (the controller's `turn_at_goal`)."""
+
+    measure: Callable[[np.ndarray, np.ndarray], TurnReading | None]
+    """(observation, goal), uint8 (h, w, 3) at the domain's image size -> the reading, or None where the
+    images cannot tell."""
     apply: Callable[[np.ndarray, float], np.ndarray]
     """(action, turn) -> the action with its turning components replaced by those asking for `turn`."""
 

@@ -10,11 +10,9 @@ import math
 
 import numpy as np
 
-from stages.domains.base import GoalTurn
+from stages.domains.base import GoalTurn, TurnReading
 from stages.domains.insertion.scores import TURNS, cell_area_px, single_piece, turn_ious
 
-NEAR_GOAL_CELLS = 2.0
-"""The shape's centre within this many cells of the goal's counts as lying at the goal's position."""
 IOU_SLACK = 0.05
 """Turns whose overlap is within this of the best one are as good (the shape's symmetries); the shortest
 of them is taken."""
@@ -22,18 +20,17 @@ TURN_PER_STEP_RAD = 0.08
 """The turn of one step with both torques at the bound."""
 
 
-def turn_to_goal(observation: np.ndarray, goal: np.ndarray) -> float | None:
-    """The counter-clockwise turn (radians) that lays the observation's shape onto the goal's, when their
-    centres lie within NEAR_GOAL_CELLS cells; None otherwise or where either image has no single shape."""
+def turn_to_goal(observation: np.ndarray, goal: np.ndarray) -> TurnReading | None:
+    """The counter-clockwise turn (radians) that lays the observation's shape onto the goal's, and how many
+    cells apart their centres lie; None where either image has no single shape."""
     here, there = single_piece(observation), single_piece(goal)
     if here is None or there is None:
         return None
     cell_px = math.sqrt(cell_area_px(observation.shape[0]))
-    if math.dist(here.centroid, there.centroid) > NEAR_GOAL_CELLS * cell_px:
-        return None
     ious = turn_ious(here, there)
     candidates = TURNS[ious >= ious.max() - IOU_SLACK]
-    return float(candidates[np.argmin(np.abs(candidates))])
+    turn = float(candidates[np.argmin(np.abs(candidates))])
+    return TurnReading(turn, math.dist(here.centroid, there.centroid) / cell_px)
 
 
 def with_turn(action: np.ndarray, turn: float, bound: float) -> np.ndarray:

@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 import numpy as np
+import pytest
 import torch
 
 from stages.control.episode import Episode
 from stages.control.follower import run_episode
-from stages.control.turning import CommittedTurn
+from stages.control.turning import ENGAGE_CELLS, PAUSE_STEPS, RELEASE_CELLS, WINDOW_STEPS, CommittedTurn
 from stages.core.config import ExecuteConfig
 from stages.data.tasks import Task
 from stages.domains import make_domain
-from stages.domains.base import GoalTurn
+from stages.domains.base import GoalTurn, TurnReading
 from stages.domains.insertion.domain import encode_shape
 from stages.planning.planner import Graph, VisualPlan
 from tests.helpers import CPU
@@ -19,8 +23,12 @@ from tests.helpers import CPU
 OBS = GOAL = np.zeros((8, 8, 3), np.uint8)
 
 
-def turner_reading(turns: list[float | None]) -> CommittedTurn:
-    readings = iter(turns)
+def turner_reading(turns: Sequence[float | None], offsets: Sequence[float] | None = None) -> CommittedTurn:
+    """A turner whose readings are these turns (None: no reading), at these offsets (default 0)."""
+    readings = iter(
+        None if turn is None else TurnReading(turn, offset)
+        for turn, offset in zip(turns, offsets or [0.0] * len(turns), strict=True)
+    )
     return CommittedTurn(
         GoalTurn(measure=lambda obs, goal: next(readings), apply=lambda action, turn: np.array([turn]))
     )
@@ -36,7 +44,23 @@ def asked(turner: CommittedTurn, steps: int) -> list[float | None]:
 
 def test_near_a_half_turn_the_first_way_is_kept() -> None:
     turner = turner_reading([3.0, -3.1, 3.1, -2.9])
-    assert asked(turner, 4) == [3.0, 3.1, 3.1, 2.9]
+    tau = 2 * math.pi
+    assert asked(turner, 4) == pytest.approx([3.0, tau - 3.1, 3.1, tau - 2.9])
+
+
+def test_a_blocked_turn_is_tried_the_long_way_round_then_left_alone() -> None:
+    stuck = [1.0] * (WINDOW_STEPS + 1)
+    turner = turner_reading([*stuck, *stuck, 1.0])
+    asked_turns = asked(turner, 2 * WINDOW_STEPS + 3)
+    assert asked_turns[:WINDOW_STEPS] == [1.0] * WINDOW_STEPS
+    assert asked_turns[WINDOW_STEPS : 2 * WINDOW_STEPS] == pytest.approx([1.0 - 2 * math.pi] * WINDOW_STEPS)
+    assert asked_turns[2 * WINDOW_STEPS :] == [None, None, None]
+    assert turner.paused == PAUSE_STEPS - 2
+
+
+def test_a_turn_that_progresses_is_not_blocked() -> None:
+    turns = [1.0 - 0.08 * k for k in range(10)]
+    assert asked(turner_reading(turns), 10) == pytest.approx(turns)
 
 
 def test_a_clear_turn_is_taken_the_way_it_is_measured() -> None:
@@ -47,6 +71,20 @@ def test_a_clear_turn_is_taken_the_way_it_is_measured() -> None:
 def test_small_turns_and_unread_ones_leave_the_action_alone() -> None:
     turner = turner_reading([None, 0.1, -0.05])
     assert asked(turner, 3) == [None, None, None]
+
+
+def test_a_turn_starts_near_the_goal_and_goes_on_a_little_further_out() -> None:
+    turner = turner_reading(
+        [1.0, 1.0, 0.9, 0.8, 0.7],
+        offsets=[
+            ENGAGE_CELLS + 0.5,
+            ENGAGE_CELLS - 0.5,
+            RELEASE_CELLS - 0.5,
+            RELEASE_CELLS + 0.5,
+            RELEASE_CELLS - 0.5,
+        ],
+    )
+    assert asked(turner, 5) == [None, 1.0, 0.9, None, None]
 
 
 def test_a_finished_turn_forgets_its_way() -> None:

@@ -25,14 +25,16 @@ def render(domain: InsertionDomain, pose: np.ndarray) -> np.ndarray:
 def test_the_turn_left_is_read_within_a_tenth_of_a_radian(domain: InsertionDomain, offset: float) -> None:
     goal = render(domain, GOAL)
     observation = render(domain, GOAL - np.array([0.0, 0.0, offset], np.float32))
-    turn = turn_to_goal(observation, goal)
-    assert turn is not None
-    assert abs(turn - offset) < 0.1
+    reading = turn_to_goal(observation, goal)
+    assert reading is not None
+    assert abs(reading.turn - offset) < 0.1 and reading.offset < 0.5
 
 
-def test_no_turn_is_read_away_from_the_goals_position(domain: InsertionDomain) -> None:
+def test_the_offset_from_the_goals_position_is_read_in_cells(domain: InsertionDomain) -> None:
     goal = render(domain, GOAL)
-    assert turn_to_goal(render(domain, np.array([-0.2, 0.0, 0.3], np.float32)), goal) is None
+    reading = turn_to_goal(render(domain, GOAL + np.array([0.0, 0.15, 0.0], np.float32)), goal)
+    assert reading is not None
+    assert abs(reading.offset - 3.0) < 0.5 and abs(reading.turn) < 0.1
 
 
 def test_torques_ask_for_the_turn_and_the_force_is_kept() -> None:
