@@ -16,7 +16,7 @@ from htmcli.fields import STAGE, Common, ConfigOption, Overrides, config_options
 from htmcli.options import AllowStretchOpt, ConnectivityRef, CvaeRef, FramesRef, InverseRef, NodesRef
 from htmcli.session import Session
 from stages.core import progress
-from stages.core.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
+from stages.core.config import TURN_TARGETS, ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
 from stages.core.precision import resolve as resolve_precision
 from stages.core.presets import preset_config
 from stages.core.specs import Models, PlanningSettings
@@ -52,10 +52,10 @@ EXECUTE_OPTIONS = (
         densify_after=0,
         refine_nodes=0,
         refine_draws=0,
-        turn_at_goal=None,
     ),
     ConfigOption(ExecuteConfig, "densify_factor", 1, strictly=True),
     ConfigOption(ExecuteConfig, "refine_spread", 0),
+    ConfigOption(ExecuteConfig, "turn_to"),
 )
 
 
@@ -71,6 +71,9 @@ def planning_settings(
     each override goes to the config that has the field."""
     values = {**overrides, "precision": resolve_precision(common.precision, device_type)}
     check_weight(values.get("weight"))
+    turn_to = values.get("turn_to")
+    if turn_to is not None and turn_to not in TURN_TARGETS:
+        raise HtmError(f"unknown --turn-to {turn_to!r}; choose one of {', '.join(TURN_TARGETS)}")
     slack = values.get("prune_slack")
     if slack is not None and not 0 < slack <= 1:
         raise HtmError(f"--slack must lie in (0, 1], got {slack}")

@@ -66,7 +66,7 @@ class Episode:
     refined_nodes: int = 0
     """Nodes added to the graph between the observation and the waypoint at the episode's stalls."""
     turn_steps: int = 0
-    """Steps whose torques turned the agent onto the goal's orientation (`turn_at_goal`)."""
+    """Steps whose torques turned the agent onto the goal's orientation or a waypoint's (`turn_to`)."""
 
     @property
     def steps(self) -> int:

@@ -9,7 +9,7 @@ import numpy as np
 import torch
 
 from stages.control.episode import Episode, Limits, begin_episode, score_outcome
-from stages.control.turning import CommittedTurn
+from stages.control.turning import TargetTurn
 from stages.core.config import ExecuteConfig
 from stages.data.images import resize
 from stages.data.tasks import Task
@@ -109,8 +109,15 @@ def run_episode(
         follower.target = 1
         return plan
 
-    goal_turn = domain.spec.goal_turn if config.turn_at_goal else None
-    turner = CommittedTurn(goal_turn) if goal_turn is not None else None
+    turner = TargetTurn.of(domain.spec.goal_turn, config.turn_to)
+
+    def turn_images() -> tuple[np.ndarray, np.ndarray] | None:
+        """The observation and the image its agent is turned onto: at the domain's size for the goal, at
+        the plan's for a waypoint; None where the target is not turned onto."""
+        if follower.target == len(plan.nodes) - 1:
+            return episode.observations[-1], images.goal
+        return (obs, plan.images[follower.target]) if turner is not None and turner.every_waypoint else None
+
     obs = resize(images.start, size)
     plan = replan(obs)
     stalled, stalls, last_target = 0, 0, follower.target
@@ -136,8 +143,8 @@ def run_episode(
             last_target = follower.target
         action = follower.act(obs, plan)
         turning = False
-        if turner is not None and follower.target == len(plan.nodes) - 1:
-            action, turning = turner.adjust(action, episode.observations[-1], images.goal)
+        if turner is not None:
+            action, turning = turner.adjust(action, (len(episode.plans), follower.target), turn_images())
             episode.turn_steps += turning
         stalled = 0 if follower.target > last_target or turning else stalled + 1
         last_target = follower.target

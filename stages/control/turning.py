@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Hashable
 
 import numpy as np
 
@@ -82,3 +83,33 @@ class CommittedTurn:
             return False
         turned = self.direction * wrapped(self.history[-WINDOW_STEPS] - turn)
         return turned < PROGRESS_RAD
+
+
+class TargetTurn:
+    """A committed turn onto the controller's current target image (the goal only, or every waypoint),
+    begun anew whenever the target changes."""
+
+    def __init__(self, goal_turn: GoalTurn, every_waypoint: bool) -> None:
+        self.turn = CommittedTurn(goal_turn)
+        self.every_waypoint = every_waypoint
+        self.target: Hashable = None
+
+    @classmethod
+    def of(cls, goal_turn: GoalTurn | None, turn_to: str) -> TargetTurn | None:
+        """The turner `turn_to` asks for (`off`, `goal`, `waypoint`); None when off or the domain's agent
+        does not turn."""
+        if goal_turn is None or turn_to == "off":
+            return None
+        return cls(goal_turn, every_waypoint=turn_to == "waypoint")
+
+    def adjust(
+        self, action: np.ndarray, target: Hashable, images: tuple[np.ndarray, np.ndarray] | None
+    ) -> tuple[np.ndarray, bool]:
+        """`target`: which target it is (a new one begins a new turn); `images`: the observation and the
+        target's image, None where this target is not turned onto."""
+        if target != self.target:
+            self.target = target
+            self.turn.reset()
+        if images is None:
+            return action, False
+        return self.turn.adjust(action, *images)

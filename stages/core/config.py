@@ -254,6 +254,10 @@ class PlanConfig:
     """The pruning threshold is this fraction of the tightest connecting threshold (1 = tightest)."""
 
 
+TURN_TARGETS = ("off", "goal", "waypoint")
+"""What the controller's `turn_to` turns the agent onto."""
+
+
 @dataclass(frozen=True)
 class ExecuteConfig:
     max_steps: int = 0
@@ -290,10 +294,10 @@ class ExecuteConfig:
     """0: the refining nodes lie between the two latents. n > 0: draw n images from the CVAE's prior
     instead and keep the refine_nodes that the energy model links most strongly from the observation or
     to the waypoint."""
-    turn_at_goal: bool = False
-    """Where the domain reads turns from images (insertion): once the agent lies at the goal's position,
-    turn it onto the goal's orientation the shorter way (one way, kept, near a half turn) in place of the
-    inverse model's torques."""
+    turn_to: str = "off"
+    """Where the domain reads turns from images (insertion): `goal`: once the agent lies at the goal's
+    position, turn it onto the goal's orientation the shorter way, one way kept near a half turn, in place
+    of the inverse model's torques; `waypoint`: the same at every waypoint; `off`."""
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ KEYLESS: dict[str, Any] = {
     "refine_nodes": 0,
     "refine_spread": 0.5,
     "refine_draws": 0,
-    "turn_at_goal": False,
+    "turn_to": "off",
     "history": 0,
 }
 """Settings left out of cache keys at these values (see `as_params`)."""

@@ -49,7 +49,7 @@ class TurnReading:
 @dataclass(frozen=True)
 class GoalTurn:
     """How a domain whose agent turns reads the turn left to the goal's orientation from two images, and
-    how it asks for a turn in an action (the controller's `turn_at_goal`)."""
+    how it asks for a turn in an action (the controller's `turn_to`)."""
 
     measure: Callable[[np.ndarray, np.ndarray], TurnReading | None]
     """(observation, goal), uint8 (h, w, 3) at the domain's image size -> the reading, or None where the

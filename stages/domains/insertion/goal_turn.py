@@ -1,7 +1,8 @@
 """The turn left between the shape in an observation and the shape in the goal image, read from pixels.
 
 A half turn either way is as good, and a regressed inverse model averages the two ways to no torque at all;
-the controller's `turn_at_goal` asks for this turn instead, once the shape lies at the goal's position.
+the controller's `turn_to` asks for this turn instead, once the shape lies at the goal's (or a waypoint's)
+position.
 """
 
 from __future__ import annotations

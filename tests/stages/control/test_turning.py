@@ -11,7 +11,14 @@ import torch
 
 from stages.control.episode import Episode
 from stages.control.follower import run_episode
-from stages.control.turning import ENGAGE_CELLS, PAUSE_STEPS, RELEASE_CELLS, WINDOW_STEPS, CommittedTurn
+from stages.control.turning import (
+    ENGAGE_CELLS,
+    PAUSE_STEPS,
+    RELEASE_CELLS,
+    WINDOW_STEPS,
+    CommittedTurn,
+    TargetTurn,
+)
 from stages.core.config import ExecuteConfig
 from stages.data.tasks import Task
 from stages.domains import make_domain
@@ -92,8 +99,9 @@ def test_a_finished_turn_forgets_its_way() -> None:
     assert asked(turner, 3) == [-3.0, None, 3.0]
 
 
-class GoalOnlyPlanner:
-    """Plans start -> goal over an empty graph."""
+class TowardsGoalPlanner:
+    """Plans start -> (with `via_waypoint`, a waypoint showing the goal) -> goal over an empty graph; the
+    observation never links to a waypoint, so the controller's target stays the first one."""
 
     size = 0
     graph = Graph(
@@ -103,14 +111,18 @@ class GoalOnlyPlanner:
         np.zeros((0, 0)),
     )
 
+    def __init__(self, via_waypoint: bool) -> None:
+        self.via_waypoint = via_waypoint
+
     def plan(self, start: np.ndarray, goal: np.ndarray, avoid: object = ()) -> VisualPlan:
-        return VisualPlan(np.stack([start, goal]), [0, 1], torch.zeros(2, 1), 0.0, 1.0)
+        images = [start, goal, goal] if self.via_waypoint else [start, goal]
+        return VisualPlan(np.stack(images), list(range(len(images))), torch.zeros(len(images), 1), 0.0, 1.0)
 
     def embed(self, images: np.ndarray) -> torch.Tensor:
         return torch.zeros(len(images), 1)
 
     def log_p_to_plan(self, z: torch.Tensor, plan: VisualPlan) -> np.ndarray:
-        return np.zeros(len(plan.nodes))
+        return np.full(len(plan.nodes), -50.0)
 
 
 class StillInverse:
@@ -129,24 +141,43 @@ GOAL = np.array([0.21, 0.0, 0.3], np.float32)
 """Where the shape turns round in place clear of the wall and the table's edge."""
 
 
-def turned_at_goal_episode(turn_at_goal: bool) -> Episode:
+def turned_at_goal_episode(turn_to: str, via_waypoint: bool = False) -> Episode:
     """An insertion task that starts at the goal's position turned 2.9 rad from it, under a controller
     whose inverse model never acts and that replans after 5 steps without progress."""
     domain = make_domain("insertion")
     start = GOAL - np.array([0.0, 0.0, 2.9], np.float32)
     task = Task("insertion", LONG_L, start, GOAL, max_steps=60)
-    config = ExecuteConfig(stall_steps=5, densify_after=0, turn_at_goal=turn_at_goal)
-    episode = run_episode(domain, task, GoalOnlyPlanner(), StillInverse(), config, CPU)  # type: ignore[arg-type]
+    config = ExecuteConfig(stall_steps=5, densify_after=0, turn_to=turn_to)
+    planner = TowardsGoalPlanner(via_waypoint)
+    episode = run_episode(domain, task, planner, StillInverse(), config, CPU)  # type: ignore[arg-type]
     domain.close()
     return episode
 
 
 def test_the_controller_turns_a_shape_lying_at_the_goal_onto_its_orientation() -> None:
-    episode = turned_at_goal_episode(turn_at_goal=True)
+    episode = turned_at_goal_episode("goal")
     assert episode.success and episode.turn_steps > 10
     assert len(episode.plans) == 1, "steps spent turning are progress, not a stall"
 
 
 def test_without_the_turn_the_still_controller_stays_turned() -> None:
-    episode = turned_at_goal_episode(turn_at_goal=False)
+    episode = turned_at_goal_episode("off")
     assert not episode.success and episode.turn_steps == 0
+
+
+def test_turning_onto_waypoints_turns_onto_one_that_shows_the_goal() -> None:
+    assert turned_at_goal_episode("waypoint", via_waypoint=True).success
+    episode = turned_at_goal_episode("goal", via_waypoint=True)
+    assert not episode.success and episode.turn_steps == 0
+
+
+def test_a_new_target_begins_a_new_turn() -> None:
+    readings = iter(TurnReading(turn, 0.0) for turn in [3.0, -3.1, -3.1])
+    turner = TargetTurn(GoalTurn(lambda obs, goal: next(readings), lambda a, turn: np.array([turn])), False)
+    kept = (
+        turner.adjust(np.zeros(1), "first", (OBS, GOAL))[0][0],
+        turner.adjust(np.zeros(1), "first", (OBS, GOAL))[0][0],
+    )
+    assert kept == pytest.approx((3.0, 2 * math.pi - 3.1))
+    assert turner.adjust(np.zeros(1), "second", (OBS, GOAL))[0][0] == pytest.approx(-3.1)
+    assert turner.adjust(np.zeros(1), "second", None) == (pytest.approx(np.zeros(1)), False)
