@@ -235,6 +235,9 @@ def test_bad_device_and_weight(tiny_pipeline, tmp_path: Path) -> None:
     assert_one_line_error(
         htm_in_process("build-graph", "--weight", "cosine", store=store), "unknown --weight"
     )
+    assert_one_line_error(
+        htm_in_process("evaluate", "--preset", "tiny", "--turn-to", "left", store=store), "unknown --turn-to"
+    )
 
 
 def test_images_written_as_png_can_be_read_back(tmp_path: Path) -> None:
