@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from stages.core.config import CollectConfig, CvaeConfig, InverseConfig
+from stages.core.config import CollectConfig, CvaeConfig, ExecuteConfig, InverseConfig
 from stages.domains.base import DomainSpec
 from stages.domains.insertion.goal_turn import goal_turn
 from stages.domains.insertion.scores import blue_mask
@@ -23,6 +23,11 @@ moves and turns the context's own agent instead of painting one."""
 _TURNING_INVERSE = {"max_k": 24, "epochs": 40}
 """A step turns the shape by at most 0.08 rad, which the networks' 32 pixels hardly show: the inverse model
 learns to turn from targets up to 24 steps ahead, and needs ten times the shared preset's updates to."""
+
+
+_TURN_AT_GOAL = {"turn_to": "goal"}
+"""A half turn at the goal either way is as good, and the inverse model's torques for it average out: the
+controller turns the shape onto the goal's orientation itself, one way, from the two images."""
 
 
 def _shape_moved(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -46,15 +51,17 @@ SPEC = DomainSpec(
     goal_turn=goal_turn(ACTION_BOUND),
     sensitivity_copies={"turned": turned_in_place, "moved": _shape_moved},
     presets={
-        "tiny": {CvaeConfig: _OBJECT_DECODER},
+        "tiny": {CvaeConfig: _OBJECT_DECODER, ExecuteConfig: _TURN_AT_GOAL},
         "quick": {
             CollectConfig: {"n_contexts": 100, "n_trajectories": 20, "trajectory_length": 25},
             CvaeConfig: _OBJECT_DECODER,
             InverseConfig: _TURNING_INVERSE,
+            ExecuteConfig: _TURN_AT_GOAL,
         },
         "paper": {
             CollectConfig: {"n_contexts": 360, "n_trajectories": 20, "trajectory_length": 50},
             CvaeConfig: _OBJECT_DECODER,
+            ExecuteConfig: _TURN_AT_GOAL,
         },
     },
 )
