@@ -11,6 +11,7 @@ import torch
 from artifacts.errors import HtmError
 from stages.control.episode import Episode, Limits, begin_episode, score_outcome
 from stages.control.loop import run_each
+from stages.control.turning import TargetTurn
 from stages.data.images import resize
 from stages.data.tasks import Task
 from stages.domains.base import Domain
@@ -27,7 +28,12 @@ def goal_only_plan(start: np.ndarray, goal: np.ndarray) -> VisualPlan:
 
 
 @torch.no_grad()
-def drive_to_goal(domain: Domain, task: Task, inverse: InverseModel, limits: Limits) -> Episode:
+def drive_to_goal(
+    domain: Domain, task: Task, inverse: InverseModel, limits: Limits, turn_to: str = "off"
+) -> Episode:
+    """The inverse model's action towards the goal image at every step; with `turn_to` (any value but
+    `off`, the goal being its only target), the controller's turn onto the goal's orientation too."""
+    turner = TargetTurn.of(domain.spec.goal_turn, turn_to)
     size = inverse.hparams["image_size"]
     device = next(inverse.parameters()).device
     episode, images = begin_episode(domain, task)
@@ -43,6 +49,9 @@ def drive_to_goal(domain: Domain, task: Task, inverse: InverseModel, limits: Lim
             before = episode.observations[max(len(episode.observations) - 2, 0)]
             previous = to_tensor(resize(before, size)[None], device)
         action = inverse(obs, goal, context, previous)[0].cpu().numpy().astype(np.float32)
+        if turner is not None:
+            action, turning = turner.adjust(action, "goal", (episode.observations[-1], images.goal))
+            episode.turn_steps += turning
         episode.actions.append(action)
         episode.states.append(domain.step(action).copy())
         episode.observations.append(domain.render())
@@ -69,9 +78,9 @@ class InverseOnly:
         inverse = load_inverse(context.models.inverse, context.device)
 
         def run_one(domain: Domain, task: Task) -> Episode:
-            return drive_to_goal(
-                domain, task, inverse, Limits.of(context.settings.execute, task, domain.spec)
-            )
+            execute = context.settings.execute
+            limits = Limits.of(execute, task, domain.spec)
+            return drive_to_goal(domain, task, inverse, limits, execute.turn_to)
 
         return run_each(tasks, "inverse", run_one)
 

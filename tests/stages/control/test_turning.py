@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 import pytest
 import torch
 
-from stages.control.episode import Episode
+from stages.control.episode import Episode, Limits
 from stages.control.follower import run_episode
 from stages.control.turning import (
     ENGAGE_CELLS,
@@ -24,6 +24,7 @@ from stages.data.tasks import Task
 from stages.domains import make_domain
 from stages.domains.base import GoalTurn, TurnReading
 from stages.domains.insertion.domain import encode_shape
+from stages.methods.inverse import drive_to_goal
 from stages.planning.planner import Graph, VisualPlan
 from tests.helpers import CPU
 
@@ -131,6 +132,9 @@ class StillInverse:
     history = 0
     hparams = {"image_size": 32}
 
+    def parameters(self) -> Iterator[torch.Tensor]:
+        yield torch.zeros(1)
+
     def __call__(self, *images: torch.Tensor | None) -> torch.Tensor:
         return torch.zeros(1, 4)
 
@@ -181,3 +185,14 @@ def test_a_new_target_begins_a_new_turn() -> None:
     assert kept == pytest.approx((3.0, 2 * math.pi - 3.1))
     assert turner.adjust(np.zeros(1), "second", (OBS, GOAL))[0][0] == pytest.approx(-3.1)
     assert turner.adjust(np.zeros(1), "second", None) == (pytest.approx(np.zeros(1)), False)
+
+
+def test_the_inverse_model_alone_turns_at_the_goal_with_the_same_controller() -> None:
+    domain = make_domain("insertion")
+    task = Task("insertion", LONG_L, GOAL - np.array([0.0, 0.0, 2.9], np.float32), GOAL, max_steps=60)
+    limits = Limits(60, 60, domain.spec.success_threshold, None, 30)
+    turned = drive_to_goal(domain, task, StillInverse(), limits, "goal")  # type: ignore[arg-type]
+    still = drive_to_goal(domain, task, StillInverse(), limits, "off")  # type: ignore[arg-type]
+    domain.close()
+    assert turned.success and turned.turn_steps > 10
+    assert not still.success
