@@ -26,7 +26,7 @@ def trained_head(frames: Frames, banks: Banks, steps: int) -> tuple[Connectivity
     config = preset_config(CpcConfig, "tiny")
     torch.manual_seed(0)
     model = Connectivity(config.image_size, config.z_dim, config.channels)
-    optimizer = torch.optim.Adam(model.parameters(), lr=3e-3)
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
     rng = np.random.default_rng(0)
     contexts = np.arange(frames.n_contexts)
     losses = []
@@ -42,7 +42,7 @@ def trained_head(frames: Frames, banks: Banks, steps: int) -> tuple[Connectivity
 def test_plausibility_head_tells_frames_from_malformed_samples(tiny_pipeline) -> None:
     frames = load_frames(tiny_pipeline.dataset, 32)
     banks = block_free_banks(frames)
-    model, losses = trained_head(frames, banks, steps=150)
+    model, losses = trained_head(frames, banks, steps=300)
     assert np.mean(losses[-10:]) < 0.1 * np.mean(losses[:10])
     held_out = bank_plausibility(model, frames, banks.held_out)
     samples = bank_plausibility(model, frames, banks.samples)
