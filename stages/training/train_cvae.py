@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import torch
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
+from stages.core import progress
 from stages.core.config import NO_BUDGET, CvaeConfig, MemoryConfig
 from stages.core.runner import StageOutcome
 from stages.core.specs import cvae_spec
@@ -86,4 +88,25 @@ def train_cvae(
 ) -> StageOutcome:
     if config.decoder not in DECODERS:
         raise HtmError(f"unknown --decoder {config.decoder!r}; choose one of {', '.join(DECODERS)}")
-    return train_network(CVAE_RECIPE, store, dataset, config, seed, device, force, memory)
+    outcome = train_network(CVAE_RECIPE, store, dataset, config, seed, device, force, memory)
+    problem = collapse_problem(outcome.info.summary)
+    if problem is not None:
+        progress.warn(problem)
+    return outcome
+
+
+COLLAPSED_KL = 1.0
+"""Held-out KL (nats per image, summed over the latent) below which the posterior has collapsed: the
+quick presets' healthy models hold 6.5 to 18.7, one collapsed model 0.04."""
+
+
+def collapse_problem(summary: dict[str, Any]) -> str | None:
+    """Why a trained CVAE's samples will all look alike (its latent carries almost nothing), else None."""
+    kl = summary.get("kl")
+    if kl is None or kl >= COLLAPSED_KL:
+        return None
+    return (
+        f"the CVAE's latent carries almost nothing (held-out KL {kl:g} nats, below {COLLAPSED_KL:g}): "
+        "its hallucinations will all look alike and plans will fail; "
+        "train it longer (--epochs) or with another --seed"
+    )
