@@ -55,8 +55,8 @@ class CommittedTurn:
         if self.paused:
             self.paused -= 1
             return action, False
-        reading = self.goal_turn.measure(observation, goal)
         reach = RELEASE_CELLS if self.direction else ENGAGE_CELLS
+        reading = self.goal_turn.measure(observation, goal, reach)
         if reading is None or reading.offset > reach or abs(reading.turn) < DONE_RAD:
             self.reset()
             return action, False

@@ -51,9 +51,10 @@ class GoalTurn:
     """How a domain whose agent turns reads the turn left to the goal's orientation from two images, and
     how it asks for a turn in an action (the controller's `turn_to`)."""
 
-    measure: Callable[[np.ndarray, np.ndarray], TurnReading | None]
-    """(observation, goal), uint8 (h, w, 3) at the domain's image size -> the reading, or None where the
-    images cannot tell."""
+    measure: Callable[[np.ndarray, np.ndarray, float], TurnReading | None]
+    """(observation, goal, within), uint8 (h, w, 3) at the domain's image size -> the reading, or None
+    where the images cannot tell or the agents' centres lie more than `within` cells apart (the turn is
+    then not read at all)."""
     apply: Callable[[np.ndarray, float], np.ndarray]
     """(action, turn) -> the action with its turning components replaced by those asking for `turn`."""
 

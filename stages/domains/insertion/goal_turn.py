@@ -21,17 +21,19 @@ TURN_PER_STEP_RAD = 0.08
 """The turn of one step with both torques at the bound."""
 
 
-def turn_to_goal(observation: np.ndarray, goal: np.ndarray) -> TurnReading | None:
+def turn_to_goal(observation: np.ndarray, goal: np.ndarray, within: float = math.inf) -> TurnReading | None:
     """The counter-clockwise turn (radians) that lays the observation's shape onto the goal's, and how many
-    cells apart their centres lie; None where either image has no single shape."""
+    cells apart their centres lie; None where either image has no single shape or the centres lie more
+    than `within` cells apart."""
     here, there = single_piece(observation), single_piece(goal)
     if here is None or there is None:
         return None
-    cell_px = math.sqrt(cell_area_px(observation.shape[0]))
+    offset = math.dist(here.centroid, there.centroid) / math.sqrt(cell_area_px(observation.shape[0]))
+    if offset > within:
+        return None
     ious = turn_ious(here, there)
     candidates = TURNS[ious >= ious.max() - IOU_SLACK]
-    turn = float(candidates[np.argmin(np.abs(candidates))])
-    return TurnReading(turn, math.dist(here.centroid, there.centroid) / cell_px)
+    return TurnReading(float(candidates[np.argmin(np.abs(candidates))]), offset)
 
 
 def with_turn(action: np.ndarray, turn: float, bound: float) -> np.ndarray:

@@ -38,7 +38,9 @@ def turner_reading(turns: Sequence[float | None], offsets: Sequence[float] | Non
         for turn, offset in zip(turns, offsets or [0.0] * len(turns), strict=True)
     )
     return CommittedTurn(
-        GoalTurn(measure=lambda obs, goal: next(readings), apply=lambda action, turn: np.array([turn]))
+        GoalTurn(
+            measure=lambda obs, goal, within: next(readings), apply=lambda action, turn: np.array([turn])
+        )
     )
 
 
@@ -177,7 +179,9 @@ def test_turning_onto_waypoints_turns_onto_one_that_shows_the_goal() -> None:
 
 def test_a_new_target_begins_a_new_turn() -> None:
     readings = iter(TurnReading(turn, 0.0) for turn in [3.0, -3.1, -3.1])
-    turner = TargetTurn(GoalTurn(lambda obs, goal: next(readings), lambda a, turn: np.array([turn])), False)
+    turner = TargetTurn(
+        GoalTurn(lambda obs, goal, within: next(readings), lambda a, turn: np.array([turn])), False
+    )
     kept = (
         turner.adjust(np.zeros(1), "first", (OBS, GOAL))[0][0],
         turner.adjust(np.zeros(1), "first", (OBS, GOAL))[0][0],
