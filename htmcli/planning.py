@@ -245,7 +245,9 @@ def plan_command(
     from stages.planning.plan import plan_stage, strip_path, write_plan_gif
     from stages.planning.task_graph import graph_for_task
 
-    nodes, graph = graph_for_task(session.store, models, images.get("context"), settings, dev, common.force)
+    nodes, graph = graph_for_task(
+        session.store, models, images.get("context"), settings, dev, common.force, images["start"]
+    )
     outcome = plan_stage(
         session.store,
         nodes.info,

@@ -79,6 +79,7 @@ def memory_config(common: Common, overrides: Overrides) -> MemoryConfig:
         ConfigOption(CvaeConfig, "sigma", 0, strictly=True),
         ConfigOption(CvaeConfig, "foreground_weight", 1),
         ConfigOption(CvaeConfig, "decoder"),
+        ConfigOption(CvaeConfig, "condition"),
         *MEMORY_OPTIONS,
     ),
 )

@@ -25,7 +25,7 @@ from stages.evaluation.metrics import aggregate
 from stages.nets.load import load_cvae, load_inverse
 from stages.planning.planner import Planner, make_planner
 from stages.planning.refine import Refiner
-from stages.planning.task_graph import graph_for_task
+from stages.planning.task_graph import conditioned_on_start, graph_for_task
 
 
 def run_tasks(
@@ -38,15 +38,17 @@ def run_tasks(
     refining_cvae = load_cvae(models.cvae, device) if settings.execute.refine_nodes and models.cvae else None
 
     def run_one(domain: Domain, task: Task) -> Episode:
-        context_image, _, _ = render_task(domain, task)
+        context_image, start_image, _ = render_task(domain, task)
         started = time.perf_counter()
-        nodes, graph = graph_for_task(store, models, context_image, settings, device)
+        nodes, graph = graph_for_task(store, models, context_image, settings, device, start_image=start_image)
         planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
         prepare_seconds = time.perf_counter() - started
-        densify = denser_planner(store, models, context_image, settings, device)
+        densify = denser_planner(store, models, context_image, start_image, settings, device)
         refiner = None
         if refining_cvae is not None:
-            refiner = Refiner.of(refining_cvae, context_image, settings.execute, settings.seed, device)
+            on_start = models.cvae is not None and conditioned_on_start(models.cvae)
+            condition = start_image if on_start else context_image
+            refiner = Refiner.of(refining_cvae, condition, settings.execute, settings.seed, device)
         episode = run_episode(domain, task, planner, inverse, settings.execute, device, densify, refiner)
         episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images
         return episode
@@ -55,7 +57,12 @@ def run_tasks(
 
 
 def denser_planner(
-    store: Store, models: Models, context_image: np.ndarray, settings: PlanningSettings, device: torch.device
+    store: Store,
+    models: Models,
+    context_image: np.ndarray,
+    start_image: np.ndarray,
+    settings: PlanningSettings,
+    device: torch.device,
 ) -> Densify | None:
     """Builds the planner over densify_factor times as many nodes of the context (None when off)."""
     if not settings.execute.densify_after:
@@ -66,7 +73,7 @@ def denser_planner(
     )
 
     def build() -> Planner:
-        nodes, graph = graph_for_task(store, models, context_image, dense, device)
+        nodes, graph = graph_for_task(store, models, context_image, dense, device, start_image=start_image)
         return make_planner(nodes.info, graph.info, models.connectivity, dense.plan, device)
 
     return build

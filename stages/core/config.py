@@ -48,9 +48,17 @@ class CvaeConfig:
     """`paint`: a convolutional decoder paints the agent over the context image; `object`: the context's own
     agent (what differs from the scene's median background) is moved and turned to the pose in z, for a
     domain whose scene stays while the agent's shape changes between contexts."""
+    condition: str = "context"
+    """`context`: p(o | c) of the environment's context image; `first-frame`: p(o | o_0), conditioned on the
+    first frame of the frame's trajectory, for a domain with one environment where the start image shows
+    what the context image cannot (where a free object lies): plans then hallucinate from the start image."""
     precision: str = "auto"
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""
+
+
+CONDITIONS = ("context", "first-frame")
+"""What a CVAE may be conditioned on (CvaeConfig.condition)."""
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ C = TypeVar("C")
 KEYLESS: dict[str, Any] = {
     "precision": "fp32",
     "decoder": "paint",
+    "condition": "context",
     "action_bins": 0,
     "altered_negatives": 0,
     "balanced_anchors": False,

@@ -50,10 +50,18 @@ def hallucinate(
     seed: int,
     device: torch.device,
     force: bool = False,
+    scene_image: np.ndarray | None = None,
 ) -> StageOutcome:
+    """Nodes of ``context_image``, the image the CVAE is conditioned on. ``scene_image``: the context image
+    the nodes belong to when that differs (a CVAE conditioned on the start frame); the graph's energy model
+    sees it with every node."""
     config = resolved(config, device.type)
     cvae = prepare(load_cvae(cvae_info, device), config.precision)
     context = model_context(context_image, cvae.hparams["image_size"])
+    scene = None if scene_image is None else model_context(scene_image, cvae.hparams["image_size"])
+    extra_keys = {"context": array_digest(context)}
+    if scene is not None:
+        extra_keys["scene"] = array_digest(scene)
     spec = StageSpec(
         "hallucinate",
         "nodes",
@@ -61,19 +69,21 @@ def hallucinate(
         {**as_params(config), "seed": seed},
         {"cvae": cvae_info},
         cvae_info.domain,
-        extra_keys={"context": array_digest(context)},
+        extra_keys=extra_keys,
     )
 
     def compute(work: Work) -> Writer:
         images = to_uint8(draw_nodes(cvae, to_tensor(context[None], device), config, seed))
         work.summary = {"n_samples": config.n_samples, "image_size": int(context.shape[0])}
-        training = training_contexts(store, cvae_info)
+        training = training_contexts(store, cvae_info) if scene is None else None
         if training is not None:
             work.summary["context_ood"] = score_context(cvae, context, training, device).as_json()
 
         def write(f: h5py.File) -> None:
             write_images(f, "images", images)
-            write_images(f, "context", context[None])
+            write_images(f, "context", (context if scene is None else scene)[None])
+            if scene is not None:
+                write_images(f, "condition", context[None])
 
         return write
 

@@ -25,9 +25,11 @@ def prepare_graph(
     seed: int,
     device: torch.device,
     force: bool = False,
+    scene_image: np.ndarray | None = None,
 ) -> tuple[StageOutcome, StageOutcome]:
-    """The nodes and graph artifacts for a context, computed once and then reused."""
-    nodes = hallucinate(store, cvae_info, context_image, hallucinate_config, seed, device, force)
+    """The nodes and graph artifacts for a context, computed once and then reused (``scene_image``: see
+    `hallucinate`)."""
+    nodes = hallucinate(store, cvae_info, context_image, hallucinate_config, seed, device, force, scene_image)
     graph = build_graph(store, nodes.info, connectivity_info, graph_config, device, force)
     return nodes, graph
 
@@ -56,9 +58,10 @@ def graph_for_task(
     settings: PlanningSettings,
     device: torch.device,
     force: bool = False,
+    start_image: np.ndarray | None = None,
 ) -> tuple[StageOutcome, StageOutcome]:
-    """Nodes and graph for planning: hallucinations of the context by the models' CVAE, or (without one)
-    frames of the models' dataset."""
+    """Nodes and graph for planning: hallucinations of the context by the models' CVAE (of the start image
+    by a CVAE conditioned on first frames), or (without one) frames of the models' dataset."""
     if models.cvae is None:
         if models.frames is None:
             raise HtmError("planning without a CVAE needs dataset frames as nodes; pass --frames DATASET")
@@ -68,14 +71,26 @@ def graph_for_task(
         )
     if context_image is None:
         raise HtmError("hallucinating nodes needs a context image; pass --context")
+    condition, scene = context_image, None
+    if conditioned_on_start(models.cvae):
+        if start_image is None:
+            raise HtmError("this CVAE hallucinates from the start image; pass --start")
+        condition, scene = start_image, context_image
     return prepare_graph(
         store,
         models.cvae,
         models.connectivity,
-        context_image,
+        condition,
         settings.hallucinate,
         settings.graph,
         settings.seed,
         device,
         force,
+        scene,
     )
+
+
+def conditioned_on_start(cvae: ArtifactInfo) -> bool:
+    """Whether a CVAE was trained on the first frames of its trajectories (it then hallucinates from a
+    task's start image)."""
+    return cvae.params.get("condition") == "first-frame"

@@ -11,7 +11,7 @@ import torch
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.core import progress
-from stages.core.config import NO_BUDGET, CvaeConfig, MemoryConfig
+from stages.core.config import CONDITIONS, NO_BUDGET, CvaeConfig, MemoryConfig
 from stages.core.runner import StageOutcome
 from stages.core.specs import cvae_spec
 from stages.data.datasets import Frames, float_images
@@ -21,6 +21,16 @@ from stages.nets.layers import foreground_weights
 from stages.nets.object_cvae import BACKGROUND_FRAMES, ObjectCVAE
 from stages.training import distributed
 from stages.training.network_stage import NetworkRecipe, train_network
+
+
+def condition_images(
+    frames: Frames, c: np.ndarray, j: np.ndarray, config: CvaeConfig, device: torch.device
+) -> torch.Tensor:
+    """What the CVAE is conditioned on for frames of contexts ``c`` and trajectories ``j``: the context
+    image, or (`first-frame`) the trajectory's first frame."""
+    if config.condition == "first-frame":
+        return float_images(frames.observations[c, j, 0], device)
+    return float_images(frames.contexts[c], device)
 
 
 def cvae_step(
@@ -34,7 +44,7 @@ def cvae_step(
         mine = distributed.share(config.batch_size, "--batch-size")
         c, j, t = c[mine], j[mine], t[mine]
         obs = float_images(frames.observations[c, j, t], device)
-        context = float_images(frames.contexts[c], device)
+        context = condition_images(frames, c, j, config, device)
         weights = foreground_weights(obs, context, config.foreground_weight)
         nll, kl = model.losses(obs, context, config.sigma, weights)
         warming = fraction < config.kl_warmup
@@ -51,10 +61,8 @@ def held_out_metrics(
 ) -> dict[str, float]:
     rng = np.random.default_rng(12345)
     c, j, t, _ = frames.sample_index(rng, 256, max_ahead=1)
-    obs, context = (
-        float_images(frames.observations[c, j, t], device),
-        float_images(frames.contexts[c], device),
-    )
+    obs = float_images(frames.observations[c, j, t], device)
+    context = condition_images(frames, c, j, config, device)
     nll, kl = model.losses(obs, context, config.sigma)
     mse = float(nll.mean()) * 2 * config.sigma**2 / obs[0].numel()
     return {"recon_mse": round(mse, 6), "kl": round(float(kl.sum(1).mean()), 4)}
@@ -88,6 +96,10 @@ def train_cvae(
 ) -> StageOutcome:
     if config.decoder not in DECODERS:
         raise HtmError(f"unknown --decoder {config.decoder!r}; choose one of {', '.join(DECODERS)}")
+    if config.condition not in CONDITIONS:
+        raise HtmError(f"unknown --condition {config.condition!r}; choose one of {', '.join(CONDITIONS)}")
+    if config.condition == "first-frame" and config.decoder != "paint":
+        raise HtmError("--condition first-frame needs --decoder paint; pass --decoder paint")
     outcome = train_network(CVAE_RECIPE, store, dataset, config, seed, device, force, memory)
     problem = collapse_problem(outcome.info.summary)
     if problem is not None:
