@@ -95,8 +95,11 @@ def domain_image(path: Path, role: str, domain: str, allow_stretch: bool = False
 
 
 def context_ood(nodes: ArtifactInfo, context: Path) -> dict[str, float] | None:
-    """The nodes' out-of-distribution score of their context, warned about when it is unusual."""
+    """The nodes' out-of-distribution score of their context, warned about when it is unusual (none for
+    nodes hallucinated from a start image: there is no set of training contexts to compare it with)."""
     score = nodes.summary.get("context_ood")
+    if nodes.summary.get("conditioned_on") == "start":
+        return None
     if score is None:
         progress.warn("the training dataset is not in the store; the context's OOD score is unknown")
     elif score["score"] > score["warn_above"]:

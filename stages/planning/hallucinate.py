@@ -76,6 +76,8 @@ def hallucinate(
         images = to_uint8(draw_nodes(cvae, to_tensor(context[None], device), config, seed))
         work.summary = {"n_samples": config.n_samples, "image_size": int(context.shape[0])}
         training = training_contexts(store, cvae_info) if scene is None else None
+        if scene is not None:
+            work.summary["conditioned_on"] = "start"
         if training is not None:
             work.summary["context_ood"] = score_context(cvae, context, training, device).as_json()
 

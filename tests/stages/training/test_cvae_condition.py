@@ -59,7 +59,7 @@ def test_nodes_come_from_the_start_image_and_keep_the_scene(tiny_pipeline, tmp_p
     )
     with pytest.raises(HtmError, match="--start"):
         graph_for_task(store, models, context, settings, CPU)
-    nodes, graph = graph_for_task(store, models, context, settings, CPU, start_image=start)
+    nodes, _ = graph_for_task(store, models, context, settings, CPU, start_image=start)
     other, _ = graph_for_task(store, models, context, settings, CPU, start_image=start[::-1].copy())
     assert other.info.id != nodes.info.id
     size = int(cvae.params["image_size"])
@@ -67,4 +67,4 @@ def test_nodes_come_from_the_start_image_and_keep_the_scene(tiny_pipeline, tmp_p
         scene, condition = f["context"][0], f["condition"][0]
     assert scene.shape == condition.shape == (size, size, 3)
     assert not np.array_equal(scene, condition)
-    assert graph.info.id
+    assert nodes.info.summary["conditioned_on"] == "start" and "context_ood" not in nodes.info.summary
