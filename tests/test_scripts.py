@@ -188,9 +188,11 @@ def test_sweep_overhead_times_the_grid_three_ways_against_the_stages_in_order(ca
     argv = ["--domains", "arm", "--seeds", "0,1", "--preset", "tiny", "--tasks", "1"]
     assert sweep_overhead.main(argv) == 0
     rows = capsys.readouterr().out.splitlines()
-    assert rows[0].endswith("2 cells") and rows[1].endswith("1.000")
-    ratios = [float(row.split()[-1]) for row in rows[1:]]
+    assert "2 cells" in rows[0] and rows[1].endswith("1.000")
+    ratios = [float(row.split()[-1]) for row in rows[1:4]]
     assert len(ratios) == 3 and all(r > 0 for r in ratios)
+    assert rows[4].endswith(": yes")
+    assert rows[5].startswith("HTM success: arm seed 0: ") and "arm seed 1: " in rows[5]
 
 
 @pytest.mark.benchmark_script
