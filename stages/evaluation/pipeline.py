@@ -29,13 +29,13 @@ from stages.core.specs import (
     PlanningSettings,
     collect_spec,
     cpc_spec,
-    cvae_spec,
     evaluate_spec,
     inverse_spec,
 )
 from stages.data.tasks import held_out_tasks, tasks_digest
 from stages.data.window import Window, plan_window
 from stages.domains import domain_names, domain_spec
+from stages.training.cvae_collapse import standing_cvae
 
 if TYPE_CHECKING:
     import torch
@@ -124,9 +124,10 @@ def cached_run(store: Store, pipeline: Pipeline) -> dict[str, StageOutcome] | No
     p = pipeline
     cvae = None
     if p.trains_cvae:
-        cvae = find("train-cvae", cvae_spec(dataset, p.cvae, p.seed, p.window(dataset, p.cvae)).key, "cvae")
+        cvae = standing_cvae(store, dataset, p.cvae, p.seed, p.window(dataset, p.cvae))
         if cvae is None:
             return None
+        found["train-cvae"] = cvae
     inverse = inverse_spec(dataset, p.inverse, p.seed, p.window(dataset, p.inverse))
     if not find("train-inverse", inverse.key, "inverse"):
         return None

@@ -18,6 +18,7 @@ from stages.core.specs import Models, collect_spec, cpc_spec, cvae_spec, inverse
 from stages.data.tasks import Task, held_out_tasks
 from stages.evaluation.pipeline import Pipeline
 from stages.methods import Method, get_method, unsupported
+from stages.training.cvae_collapse import standing_cvae
 
 if TYPE_CHECKING:
     import torch
@@ -184,7 +185,12 @@ def cell_status(store: Store, cell: Cell) -> dict[str, ArtifactInfo | None]:
     status: dict[str, ArtifactInfo | None] = {}
     for stage, needs in cell.stages().items():
         info = None
-        if all(need in found for need in needs):
+        if stage == "train-cvae" and "collect" in found:
+            p = cell.pipeline
+            info = standing_cvae(
+                store, found["collect"], p.cvae, cell.seed, p.window(found["collect"], p.cvae)
+            )
+        elif all(need in found for need in needs):
             spec = cell.spec(stage, found)
             info = store.find(spec.kind, spec.key)
         status[stage] = info

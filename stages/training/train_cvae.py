@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 import torch
@@ -12,6 +11,7 @@ from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.core import progress
 from stages.core.config import CONDITIONS, NO_BUDGET, CvaeConfig, MemoryConfig
+from stages.core.precision import resolved
 from stages.core.runner import StageOutcome
 from stages.core.specs import cvae_spec
 from stages.data.datasets import Frames, float_images
@@ -20,6 +20,7 @@ from stages.nets.factory import DECODERS, make_cvae
 from stages.nets.layers import foreground_weights
 from stages.nets.object_cvae import BACKGROUND_FRAMES, ObjectCVAE
 from stages.training import distributed
+from stages.training.cvae_collapse import collapse_problem, float32_retry
 from stages.training.network_stage import NetworkRecipe, train_network
 
 
@@ -100,25 +101,13 @@ def train_cvae(
         raise HtmError(f"unknown --condition {config.condition!r}; choose one of {', '.join(CONDITIONS)}")
     if config.condition == "first-frame" and config.decoder != "paint":
         raise HtmError("--condition first-frame needs --decoder paint; pass --decoder paint")
+    config = resolved(config, device.type)
     outcome = train_network(CVAE_RECIPE, store, dataset, config, seed, device, force, memory)
+    retry = float32_retry(config, outcome.info.summary)
+    if retry is not None:
+        progress.warn(f"{collapse_problem(outcome.info.summary)}; training it again in float32")
+        outcome = train_network(CVAE_RECIPE, store, dataset, retry, seed, device, force, memory)
     problem = collapse_problem(outcome.info.summary)
     if problem is not None:
         progress.warn(problem)
     return outcome
-
-
-COLLAPSED_KL = 1.0
-"""Held-out KL (nats per image, summed over the latent) below which the posterior has collapsed: the
-quick presets' healthy models hold 6.5 to 18.7, one collapsed model 0.04."""
-
-
-def collapse_problem(summary: dict[str, Any]) -> str | None:
-    """Why a trained CVAE's samples will all look alike (its latent carries almost nothing), else None."""
-    kl = summary.get("kl")
-    if kl is None or kl >= COLLAPSED_KL:
-        return None
-    return (
-        f"the CVAE's latent carries almost nothing (held-out KL {kl:g} nats, below {COLLAPSED_KL:g}): "
-        "its hallucinations will all look alike and plans will fail; "
-        "train it longer (--epochs) or with another --seed"
-    )

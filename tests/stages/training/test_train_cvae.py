@@ -1,8 +1,20 @@
-"""The CVAE's training names a latent that carries almost nothing."""
+"""The CVAE's training names a latent that carries almost nothing, and trains a collapsed bfloat16 model
+again in float32."""
 
 from __future__ import annotations
 
-from stages.training.train_cvae import collapse_problem
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from artifacts.store import ArtifactInfo
+from stages.core.config import CvaeConfig
+from stages.core.runner import StageOutcome
+from stages.training import train_cvae as module
+from stages.training.cvae_collapse import collapse_problem
+from stages.training.train_cvae import train_cvae
+from tests.helpers import CPU
 
 
 def test_a_collapsed_latent_is_named_and_a_healthy_one_is_not() -> None:
@@ -10,3 +22,60 @@ def test_a_collapsed_latent_is_named_and_a_healthy_one_is_not() -> None:
     assert problem is not None and "0.0381" in problem and "--seed" in problem
     assert collapse_problem({"kl": 6.4949}) is None
     assert collapse_problem({}) is None
+
+
+def outcome(precision: str, kl: float) -> StageOutcome:
+    info = ArtifactInfo(
+        Path(f"{precision}.h5"), "cvae", f"cvae-{precision}", "", "train-cvae", {}, {}, "", 0.0, ""
+    )
+    info.summary["kl"] = kl
+    return StageOutcome(info, cached=False, resumed=False, seconds=0.0)
+
+
+@pytest.mark.parametrize(("bf16_kl", "expected"), [(0.038, ["bf16", "fp32"]), (17.0, ["bf16"])])
+def test_a_collapsed_bfloat16_model_is_trained_again_in_float32(
+    monkeypatch: pytest.MonkeyPatch, bf16_kl: float, expected: list[str]
+) -> None:
+    trained: list[str] = []
+
+    def fake_train(recipe: Any, store: Any, dataset: Any, config: CvaeConfig, *rest: Any) -> StageOutcome:
+        trained.append(config.precision)
+        return outcome(config.precision, bf16_kl if config.precision == "bf16" else 17.9)
+
+    monkeypatch.setattr(module, "train_network", fake_train)
+    result = train_cvae(None, None, CvaeConfig(precision="bf16"), 0, CPU)  # type: ignore[arg-type]
+    assert trained == expected
+    assert result.info.id == f"cvae-{expected[-1]}"
+
+
+def test_a_collapsed_float32_model_is_only_warned_about(monkeypatch: pytest.MonkeyPatch) -> None:
+    trained: list[str] = []
+
+    def fake_train(recipe: Any, store: Any, dataset: Any, config: CvaeConfig, *rest: Any) -> StageOutcome:
+        trained.append(config.precision)
+        return outcome(config.precision, 0.01)
+
+    monkeypatch.setattr(module, "train_network", fake_train)
+    warnings: list[str] = []
+    monkeypatch.setattr(module.progress, "warn", warnings.append)
+    result = train_cvae(None, None, CvaeConfig(precision="fp32"), 0, CPU)  # type: ignore[arg-type]
+    assert trained == ["fp32"] and result.info.id == "cvae-fp32"
+    assert len(warnings) == 1 and "almost nothing" in warnings[0]
+
+
+def test_the_float32_model_stands_for_a_collapsed_one_in_the_store(
+    tiny_pipeline, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from stages.core.presets import preset_config
+    from stages.training import cvae_collapse
+    from stages.training.cvae_collapse import standing_cvae
+
+    monkeypatch.setattr(cvae_collapse, "COLLAPSED_KL", 1e9)  # every model counts as collapsed
+    store = tiny_pipeline.copy_store(tmp_path / "store")
+    config = preset_config(CvaeConfig, "tiny", precision="bf16")
+    trained = train_cvae(store, tiny_pipeline.dataset, config, 0, CPU).info
+    assert trained.params.get("precision") is None  # float32, the key's default
+    assert standing_cvae(store, tiny_pipeline.dataset, config, 0, None) == trained
+    monkeypatch.setattr(cvae_collapse, "COLLAPSED_KL", 0.0)  # none does
+    standing = standing_cvae(store, tiny_pipeline.dataset, config, 0, None)
+    assert standing is not None and standing.params["precision"] == "bf16"

@@ -1,0 +1,49 @@
+"""A CVAE whose latent carries almost nothing: how it is recognised, and the float32 model trained instead
+of a collapsed bfloat16 one."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from artifacts.store import ArtifactInfo, Store
+from stages.core.config import CvaeConfig
+from stages.core.specs import cvae_spec
+from stages.data.window import Window
+
+COLLAPSED_KL = 1.0
+"""Held-out KL (nats per image, summed over the latent) below which the posterior has collapsed: the
+quick presets' healthy models hold 6.5 to 18.7. One collapsed in bfloat16 (0.038: block-wall's seed 1 on an
+AMD EPYC with AVX-512 BF16) and held 17.9 when trained in float32, so a collapsed bfloat16 model is trained
+again in float32."""
+
+
+def collapse_problem(summary: dict[str, Any]) -> str | None:
+    """Why a trained CVAE's samples will all look alike (its latent carries almost nothing), else None."""
+    kl = summary.get("kl")
+    if kl is None or kl >= COLLAPSED_KL:
+        return None
+    return (
+        f"the CVAE's latent carries almost nothing (held-out KL {kl:g} nats, below {COLLAPSED_KL:g}): "
+        "its hallucinations will all look alike and plans will fail; "
+        "train it longer (--epochs) or with another --seed"
+    )
+
+
+def float32_retry(config: CvaeConfig, summary: dict[str, Any]) -> CvaeConfig | None:
+    """The float32 config that a collapsed bfloat16 model is trained again with (None: the model stands)."""
+    if config.precision == "bf16" and collapse_problem(summary) is not None:
+        return dataclasses.replace(config, precision="fp32")
+    return None
+
+
+def standing_cvae(
+    store: Store, dataset: ArtifactInfo, config: CvaeConfig, seed: int, window: Window | None
+) -> ArtifactInfo | None:
+    """The cached CVAE that `train_cvae` returns for a resolved config: its own artifact, or for a collapsed
+    bfloat16 one the float32 retraining's; None while it is still to compute."""
+    info = store.find("cvae", cvae_spec(dataset, config, seed, window).key)
+    retry = None if info is None else float32_retry(config, info.summary)
+    if retry is None:
+        return info
+    return store.find("cvae", cvae_spec(dataset, retry, seed, window).key)
