@@ -16,23 +16,33 @@ COLLAPSED_KL = 1.0
 quick presets' healthy models hold 6.5 to 18.7. One collapsed in bfloat16 (0.038: block-wall's seed 1 on an
 AMD EPYC with AVX-512 BF16) and held 17.9 when trained in float32, so a collapsed bfloat16 model is trained
 again in float32."""
+TRY_INSTEAD = "train it longer (--epochs) or with another --seed"
+JUDGED_AFTER = 500
+"""Updates before a CVAE's latent is judged: the tiny presets' 40 leave every model's KL near 0.04."""
 
 
-def collapse_problem(summary: dict[str, Any]) -> str | None:
-    """Why a trained CVAE's samples will all look alike (its latent carries almost nothing), else None."""
+def collapse_problem(summary: dict[str, Any], advice: str = TRY_INSTEAD) -> str | None:
+    """Why a trained CVAE's samples will all look alike (its latent carries almost nothing) and what to do
+    (`advice`), else None."""
     kl = summary.get("kl")
     if kl is None or kl >= COLLAPSED_KL:
         return None
     return (
         f"the CVAE's latent carries almost nothing (held-out KL {kl:g} nats, below {COLLAPSED_KL:g}): "
-        "its hallucinations will all look alike and plans will fail; "
-        "train it longer (--epochs) or with another --seed"
+        f"its hallucinations would all look alike and plans fail; {advice}"
     )
+
+
+def judged_problem(config: CvaeConfig, summary: dict[str, Any], advice: str = TRY_INSTEAD) -> str | None:
+    """`collapse_problem` for a model trained long enough to judge (`JUDGED_AFTER` updates), else None."""
+    if config.epochs * config.batches_per_epoch < JUDGED_AFTER:
+        return None
+    return collapse_problem(summary, advice)
 
 
 def float32_retry(config: CvaeConfig, summary: dict[str, Any]) -> CvaeConfig | None:
     """The float32 config that a collapsed bfloat16 model is trained again with (None: the model stands)."""
-    if config.precision == "bf16" and collapse_problem(summary) is not None:
+    if config.precision == "bf16" and judged_problem(config, summary) is not None:
         return dataclasses.replace(config, precision="fp32")
     return None
 

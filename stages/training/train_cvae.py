@@ -20,7 +20,7 @@ from stages.nets.factory import DECODERS, make_cvae
 from stages.nets.layers import foreground_weights
 from stages.nets.object_cvae import BACKGROUND_FRAMES, ObjectCVAE
 from stages.training import distributed
-from stages.training.cvae_collapse import collapse_problem, float32_retry
+from stages.training.cvae_collapse import collapse_problem, float32_retry, judged_problem
 from stages.training.network_stage import NetworkRecipe, train_network
 
 
@@ -105,9 +105,9 @@ def train_cvae(
     outcome = train_network(CVAE_RECIPE, store, dataset, config, seed, device, force, memory)
     retry = float32_retry(config, outcome.info.summary)
     if retry is not None:
-        progress.warn(f"{collapse_problem(outcome.info.summary)}; training it again in float32")
+        progress.warn(str(collapse_problem(outcome.info.summary, "training it again in float32")))
         outcome = train_network(CVAE_RECIPE, store, dataset, retry, seed, device, force, memory)
-    problem = collapse_problem(outcome.info.summary)
+    problem = judged_problem(config, outcome.info.summary)
     if problem is not None:
         progress.warn(problem)
     return outcome

@@ -44,6 +44,7 @@ def test_a_collapsed_bfloat16_model_is_trained_again_in_float32(
 
     monkeypatch.setattr(module, "train_network", fake_train)
     result = train_cvae(None, None, CvaeConfig(precision="bf16"), 0, CPU)  # type: ignore[arg-type]
+    # CvaeConfig's 20 epochs of 500 updates are long enough to judge
     assert trained == expected
     assert result.info.id == f"cvae-{expected[-1]}"
 
@@ -72,6 +73,7 @@ def test_the_float32_model_stands_for_a_collapsed_one_in_the_store(
 
     monkeypatch.setattr(cvae_collapse, "COLLAPSED_KL", 1e9)  # every model counts as collapsed
     store = tiny_pipeline.copy_store(tmp_path / "store")
+    monkeypatch.setattr(cvae_collapse, "JUDGED_AFTER", 0)  # tiny training too
     config = preset_config(CvaeConfig, "tiny", precision="bf16")
     trained = train_cvae(store, tiny_pipeline.dataset, config, 0, CPU).info
     assert trained.params.get("precision") is None  # float32, the key's default
@@ -79,3 +81,14 @@ def test_the_float32_model_stands_for_a_collapsed_one_in_the_store(
     monkeypatch.setattr(cvae_collapse, "COLLAPSED_KL", 0.0)  # none does
     standing = standing_cvae(store, tiny_pipeline.dataset, config, 0, None)
     assert standing is not None and standing.params["precision"] == "bf16"
+
+
+def test_tiny_training_is_not_judged(monkeypatch: pytest.MonkeyPatch) -> None:
+    from stages.core.presets import preset_config
+
+    tiny = preset_config(CvaeConfig, "tiny", precision="bf16")
+    warnings: list[str] = []
+    monkeypatch.setattr(module.progress, "warn", warnings.append)
+    monkeypatch.setattr(module, "train_network", lambda *args: outcome("bf16", 0.04))
+    assert train_cvae(None, None, tiny, 0, CPU).info.id == "cvae-bf16"  # type: ignore[arg-type]
+    assert warnings == []
