@@ -374,3 +374,16 @@ def test_screenshot_report_renders_a_page_or_says_how_to_get_chromium(tmp_path: 
     else:
         assert result.returncode == 1 and not out.exists()
         assert "apt-get install -y chromium" in result.stderr
+
+
+def test_arm_block_pixels_says_the_workspace_fills_the_frame_and_the_block_grows_with_the_size(
+    capsys,
+) -> None:
+    pixels = script("benchmarks", "arm_block_pixels")
+    assert pixels.block_span(64)[1] == pytest.approx(4.04, abs=0.05)
+    assert pixels.block_span(96)[1] == pytest.approx(1.5 * pixels.block_span(64)[1])
+    assert pixels.main(["--sizes", "64", "96", "--renders", "2"]) == 0
+    rows = capsys.readouterr().out.splitlines()
+    zoom = float(rows[0].split()[-1])
+    assert 1.0 < zoom < 1.1
+    assert rows[1].split()[0] == "64" and rows[1].endswith("1.00") and rows[2].split()[0] == "96"
