@@ -27,6 +27,12 @@ from stages.planning.search import WEIGHTS
 
 C = TypeVar("C")
 ImagePath = Annotated[Path, typer.Option(help="A PNG or JPEG image.")]
+StartForCvae = Annotated[
+    Path | None,
+    typer.Option(
+        "--start", help="The start image, for a CVAE trained with --condition first-frame (a PNG or JPEG)."
+    ),
+]
 SAMPLES = ConfigOption(HallucinateConfig, "n_samples", 1, flag="--samples")
 GRAPH_OPTIONS = (
     ConfigOption(GraphConfig, "weight"),
@@ -118,18 +124,29 @@ def hallucinate_command(
     overrides: Overrides,
     common: Common,
     allow_stretch: AllowStretchOpt = False,
+    start: StartForCvae = None,
 ) -> None:
     """Sample N images of possible states in a new context from the CVAE. Reads a `cvae` and the context
     image; writes a `nodes` artifact and a PNG contact sheet of the samples beside it."""
     session = common.session()
     cvae_info = session.resolve(cvae, "cvae")
+    from stages.planning.task_graph import conditioned_on_start
+
+    if conditioned_on_start(cvae_info) and start is None:
+        raise HtmError(f"{cvae_info.id} hallucinates from the start image; pass --start")
+    if start is not None and not conditioned_on_start(cvae_info):
+        raise HtmError(f"{cvae_info.id} hallucinates from the context alone; leave out --start")
     image = domain_image(context, "context", cvae_info.domain, allow_stretch)
+    condition, scene = image, None
+    if start is not None:
+        condition, scene = domain_image(start, "start", cvae_info.domain, allow_stretch), image
     config = preset_config(
         HallucinateConfig, common.preset, cvae_info.domain, **overrides, precision=common.precision
     )
     from stages.planning.hallucinate import hallucinate
 
-    outcome = hallucinate(session.store, cvae_info, image, config, common.seed, common.device(), common.force)
+    dev = common.device()
+    outcome = hallucinate(session.store, cvae_info, condition, config, common.seed, dev, common.force, scene)
     sheet = outcome.info.path.with_suffix(".png")
     with h5py.File(outcome.info.path, "r") as f:
         save_png(sheet, contact_sheet(f["images"][()]))

@@ -4,6 +4,7 @@ task's nodes from its start image while the graph keeps the environment's contex
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import h5py
@@ -16,11 +17,12 @@ from stages.core.params import as_params
 from stages.core.presets import preset_config
 from stages.core.specs import Models, PlanningSettings
 from stages.data.datasets import load_frames
+from stages.data.images import save_png
 from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
 from stages.planning.task_graph import conditioned_on_start, graph_for_task
 from stages.training.train_cvae import condition_images, train_cvae
-from tests.helpers import CPU
+from tests.helpers import CPU, htm_in_process
 
 FIRST_FRAME = dataclasses.replace(preset_config(CvaeConfig, "tiny"), condition="first-frame", epochs=1)
 
@@ -68,3 +70,38 @@ def test_nodes_come_from_the_start_image_and_keep_the_scene(tiny_pipeline, tmp_p
     assert scene.shape == condition.shape == (size, size, 3)
     assert not np.array_equal(scene, condition)
     assert nodes.info.summary["conditioned_on"] == "start" and "context_ood" not in nodes.info.summary
+
+
+def test_hallucinate_asks_for_the_start_image_exactly_when_the_cvae_needs_it(
+    tiny_pipeline, tmp_path: Path
+) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "store")
+    cvae = train_cvae(store, tiny_pipeline.dataset, FIRST_FRAME, 0, CPU).info
+    domain = make_domain("wall")
+    context, start, _ = render_task(domain, held_out_task(domain, "test", 0))
+    domain.close()
+    save_png(tmp_path / "context.png", context)
+    save_png(tmp_path / "start.png", start)
+    images = ["--context", str(tmp_path / "context.png")]
+    before = sorted(p.name for p in store.root.rglob("*.h5"))
+    missing = htm_in_process("hallucinate", "--cvae", cvae.id, *images, store=store.root)
+    assert missing.returncode == 1 and "--start" in missing.stderr and len(missing.stderr.splitlines()) == 1
+    needless = [*images, "--start", str(tmp_path / "start.png"), "--cvae", tiny_pipeline.cvae.id]
+    refused = htm_in_process("hallucinate", *needless, store=store.root)
+    assert refused.returncode == 1 and "leave out --start" in refused.stderr
+    assert sorted(p.name for p in store.root.rglob("*.h5")) == before
+    done = htm_in_process(
+        "hallucinate",
+        "--cvae",
+        cvae.id,
+        *images,
+        "--start",
+        str(tmp_path / "start.png"),
+        "--preset",
+        "tiny",
+        "--json",
+        store=store.root,
+    )
+    assert done.returncode == 0, done.stderr
+    with h5py.File(json.loads(done.stdout)["artifact"], "r") as f:
+        assert not np.array_equal(f["context"][0], f["condition"][0])
