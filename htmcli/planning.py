@@ -130,16 +130,13 @@ def hallucinate_command(
     image; writes a `nodes` artifact and a PNG contact sheet of the samples beside it."""
     session = common.session()
     cvae_info = session.resolve(cvae, "cvae")
-    from stages.planning.task_graph import conditioned_on_start
+    from stages.planning.task_graph import conditioned_on_start, hallucination_images
 
-    if conditioned_on_start(cvae_info) and start is None:
-        raise HtmError(f"{cvae_info.id} hallucinates from the start image; pass --start")
     if start is not None and not conditioned_on_start(cvae_info):
         raise HtmError(f"{cvae_info.id} hallucinates from the context alone; leave out --start")
     image = domain_image(context, "context", cvae_info.domain, allow_stretch)
-    condition, scene = image, None
-    if start is not None:
-        condition, scene = domain_image(start, "start", cvae_info.domain, allow_stretch), image
+    start_image = None if start is None else domain_image(start, "start", cvae_info.domain, allow_stretch)
+    condition, scene = hallucination_images(cvae_info, image, start_image)
     config = preset_config(
         HallucinateConfig, common.preset, cvae_info.domain, **overrides, precision=common.precision
     )

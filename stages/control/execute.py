@@ -25,7 +25,7 @@ from stages.evaluation.metrics import aggregate
 from stages.nets.load import load_cvae, load_inverse
 from stages.planning.planner import Planner, make_planner
 from stages.planning.refine import Refiner
-from stages.planning.task_graph import conditioned_on_start, graph_for_task
+from stages.planning.task_graph import graph_for_task, hallucination_images
 
 
 def run_tasks(
@@ -46,8 +46,8 @@ def run_tasks(
         densify = denser_planner(store, models, context_image, start_image, settings, device)
         refiner = None
         if refining_cvae is not None:
-            on_start = models.cvae is not None and conditioned_on_start(models.cvae)
-            condition = start_image if on_start else context_image
+            assert models.cvae is not None
+            condition, _ = hallucination_images(models.cvae, context_image, start_image)
             refiner = Refiner.of(refining_cvae, condition, settings.execute, settings.seed, device)
         episode = run_episode(domain, task, planner, inverse, settings.execute, device, densify, refiner)
         episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images

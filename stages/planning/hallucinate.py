@@ -75,10 +75,9 @@ def hallucinate(
     def compute(work: Work) -> Writer:
         images = to_uint8(draw_nodes(cvae, to_tensor(context[None], device), config, seed))
         work.summary = {"n_samples": config.n_samples, "image_size": int(context.shape[0])}
-        training = training_contexts(store, cvae_info) if scene is None else None
         if scene is not None:
             work.summary["conditioned_on"] = "start"
-        if training is not None:
+        elif (training := training_contexts(store, cvae_info)) is not None:
             work.summary["context_ood"] = score_context(cvae, context, training, device).as_json()
 
         def write(f: h5py.File) -> None:

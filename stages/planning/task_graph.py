@@ -71,11 +71,7 @@ def graph_for_task(
         )
     if context_image is None:
         raise HtmError("hallucinating nodes needs a context image; pass --context")
-    condition, scene = context_image, None
-    if conditioned_on_start(models.cvae):
-        if start_image is None:
-            raise HtmError("this CVAE hallucinates from the start image; pass --start")
-        condition, scene = start_image, context_image
+    condition, scene = hallucination_images(models.cvae, context_image, start_image)
     return prepare_graph(
         store,
         models.cvae,
@@ -94,3 +90,15 @@ def conditioned_on_start(cvae: ArtifactInfo) -> bool:
     """Whether a CVAE was trained on the first frames of its trajectories (it then hallucinates from a
     task's start image)."""
     return cvae.params.get("condition") == "first-frame"
+
+
+def hallucination_images(
+    cvae: ArtifactInfo, context_image: np.ndarray, start_image: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The image the CVAE is conditioned on, and the scene its nodes belong to when that differs (the
+    context image, for a CVAE that hallucinates from the start image)."""
+    if not conditioned_on_start(cvae):
+        return context_image, None
+    if start_image is None:
+        raise HtmError(f"{cvae.id} hallucinates from the start image; pass --start")
+    return start_image, context_image
