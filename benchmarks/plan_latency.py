@@ -8,10 +8,11 @@ measured in the same run. Uses the newest cvae and connectivity artifacts of a s
 of the quick preset with random weights, which cost the same to run). With `--refine-nodes K` it also times
 what an episode's stall adds with `--refine-nodes K`: K nodes hallucinated for start -> goal, added to
 the graph, and the plan over the grown graph, as a ratio to the new-context plan (`--refine-draws N`: the
-K of N prior draws that the energy model links most strongly to start or goal).
+K of N prior draws that the energy model links most strongly to start or goal). `--reencode pixels latents`
+times both ways of judging the oversampled set in alternating rounds and prints their ratio.
 
     python benchmarks/plan_latency.py [--store DIR] [--connectivity ID] [--samples 300 1000] [--repeats 5]
-        [--domain wall] [--refine-nodes 30] [--refine-draws 500]
+        [--domain wall] [--refine-nodes 30] [--refine-draws 500] [--reencode pixels latents]
 """
 
 from __future__ import annotations
@@ -26,7 +27,14 @@ import numpy as np
 import torch
 
 from artifacts.store import Store
-from stages.core.config import CpcConfig, CvaeConfig, ExecuteConfig, HallucinateConfig, PlanConfig
+from stages.core.config import (
+    REENCODINGS,
+    CpcConfig,
+    CvaeConfig,
+    ExecuteConfig,
+    HallucinateConfig,
+    PlanConfig,
+)
 from stages.core.precision import PRECISIONS, prepare, resolve
 from stages.core.presets import preset_config
 from stages.data.images import resize
@@ -75,10 +83,11 @@ def new_context_plan(
     goal: np.ndarray,
     n: int,
     precision: str,
+    reencode: str = "pixels",
 ) -> tuple[dict[str, float], Planner]:
     """The four parts' seconds for a plan in a new context, and the planner over the graph it built."""
     t: dict[str, float] = {}
-    config = preset_config(HallucinateConfig, "quick", n_samples=n, precision=precision)
+    config = preset_config(HallucinateConfig, "quick", n_samples=n, precision=precision, reencode=reencode)
     samples, t["hallucinate"] = timed(lambda: to_uint8(draw_nodes(cvae, to_tensor(context[None]), config, 0)))
     (z, nodes), t["embed"] = timed(lambda: plausible_embeddings(cpc, samples, context))
     scores, t["score"] = timed(lambda: cpc.log_scores(z, z).numpy())
@@ -105,36 +114,66 @@ def task_images(size: int, name: str = "wall") -> tuple[np.ndarray, np.ndarray, 
     return context, start, goal
 
 
-def latency_row(
+def latency_rows(
     cvae: CVAE,
     cpc: Connectivity,
     images: tuple[np.ndarray, np.ndarray, np.ndarray],
     n: int,
     repeats: int,
     precision: str,
+    reencodings: tuple[str, ...] = ("pixels",),
     refine_nodes: int = 0,
     refine_draws: int = 0,
-) -> str:
-    """One line of the table: the median of each part after a warm-up, in ms."""
+) -> list[str]:
+    """One line of the table per way of judging samples: the median of each part after a warm-up, in ms.
+    With several, their rounds alternate, so that a slower spell of the machine falls on all of them."""
     context, start, goal = images
 
-    def plan() -> tuple[dict[str, float], Planner]:
-        return new_context_plan(cvae, cpc, context, start, goal, n, precision)
+    def plan(reencode: str) -> tuple[dict[str, float], Planner]:
+        return new_context_plan(cvae, cpc, context, start, goal, n, precision, reencode)
 
-    plan()  # warm-up
-    runs = [plan() for _ in range(repeats)]
+    for reencode in reencodings:
+        plan(reencode)  # warm-up
+    runs: dict[str, list[tuple[dict[str, float], Planner]]] = {r: [] for r in reencodings}
+    for _ in range(repeats):
+        for reencode in reencodings:
+            runs[reencode].append(plan(reencode))
+    lines = [row_line(runs[r], n, r, start, goal, repeats) for r in reencodings]
+    if refine_nodes:
+        planner, total = runs[reencodings[0]][-1][1], median_total(runs[reencodings[0]])
+        config = ExecuteConfig(refine_nodes=refine_nodes, refine_draws=refine_draws)
+        refiner = Refiner.of(cvae, context, config, 0, CPU)
+        refine = float(np.median([refinement_seconds(planner, refiner, start, goal) for _ in range(repeats)]))
+        lines[0] += f" {refine * 1e3:>11.1f} {refine / total:>11.3f}"
+    if len(reencodings) > 1:
+        first = median_total(runs[reencodings[0]])
+        lines += [
+            f"new-context plan, {r} / {reencodings[0]}: {median_total(runs[r]) / first:.3f}"
+            for r in reencodings[1:]
+        ]
+    return lines
+
+
+def median_total(runs: list[tuple[dict[str, float], Planner]]) -> float:
+    """The median over rounds of a new-context plan's seconds."""
+    return float(np.median([sum(times.values()) for times, _ in runs]))
+
+
+def row_line(
+    runs: list[tuple[dict[str, float], Planner]],
+    n: int,
+    reencode: str,
+    start: np.ndarray,
+    goal: np.ndarray,
+    repeats: int,
+) -> str:
     median = {k: float(np.median([times[k] for times, _ in runs])) for k in runs[0][0]}
     planner = runs[-1][1]
     known = float(np.median([timed(lambda: planner.plan(start, goal))[1] for _ in range(repeats)]))
-    total = sum(median.values())
+    total = median_total(runs)
     row = [*(median[k] * 1e3 for k in ("hallucinate", "embed", "score", "search")), total * 1e3, known * 1e3]
-    line = f"{n:>11} {planner.size:>11} " + " ".join(f"{v:>11.1f}" for v in row) + f" {total / known:>11.1f}"
-    if not refine_nodes:
-        return line
-    config = ExecuteConfig(refine_nodes=refine_nodes, refine_draws=refine_draws)
-    refiner = Refiner.of(cvae, context, config, 0, CPU)
-    refine = float(np.median([refinement_seconds(planner, refiner, start, goal) for _ in range(repeats)]))
-    return line + f" {refine * 1e3:>11.1f} {refine / total:>11.3f}"
+    cells = f"{n:>11} {reencode:>11} {planner.size:>11} " + " ".join(f"{v:>11.1f}" for v in row)
+    return cells + f" {total / known:>11.1f}"
 
 
 def refinement_seconds(planner: Planner, refiner: Refiner, start: np.ndarray, goal: np.ndarray) -> float:
@@ -155,6 +194,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--domain", default="wall", help="Whose test task 0 is planned.")
     parser.add_argument("--refine-nodes", type=int, default=0, help="Also time one stall's refinement.")
     parser.add_argument("--refine-draws", type=int, default=0, help="Its prior draws (0: between the ends).")
+    parser.add_argument(
+        "--reencode",
+        nargs="+",
+        choices=REENCODINGS,
+        default=["pixels"],
+        help="How oversampling judges samples; several are timed in alternating rounds, with their ratio.",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     precision = resolve(args.precision, "cpu")
@@ -162,13 +208,26 @@ def main(argv: list[str] | None = None) -> int:
     prepare(cvae, precision)
     print(f"precision: {precision}")
     images = task_images(cvae.hparams["image_size"], args.domain)
-    columns = ("samples", "nodes", "hallucinate", "embed", "score", "search", "new ctx", "known", "ratio")
+    columns = (
+        "samples",
+        "reencode",
+        "nodes",
+        "hallucinate",
+        "embed",
+        "score",
+        "search",
+        "new ctx",
+        "known",
+        "ratio",
+    )
     refine_columns = ("refine", "refine/new") if args.refine_nodes else ()
     print(" ".join(f"{c:>11}" for c in (*columns, *refine_columns)))
+    reencodings = tuple(args.reencode)
     for n in args.samples:
-        print(
-            latency_row(cvae, cpc, images, n, args.repeats, precision, args.refine_nodes, args.refine_draws)
+        rows = latency_rows(
+            cvae, cpc, images, n, args.repeats, precision, reencodings, args.refine_nodes, args.refine_draws
         )
+        print("\n".join(rows))
     print("times in ms (median after a warm-up); ratio = new-context plan / known-context plan")
     if args.refine_nodes:
         source = (

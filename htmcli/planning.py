@@ -16,7 +16,14 @@ from htmcli.fields import STAGE, Common, ConfigOption, Overrides, config_options
 from htmcli.options import AllowStretchOpt, ConnectivityRef, CvaeRef, FramesRef, InverseRef, NodesRef
 from htmcli.session import Session
 from stages.core import progress
-from stages.core.config import TURN_TARGETS, ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
+from stages.core.config import (
+    REENCODINGS,
+    TURN_TARGETS,
+    ExecuteConfig,
+    GraphConfig,
+    HallucinateConfig,
+    PlanConfig,
+)
 from stages.core.precision import resolve as resolve_precision
 from stages.core.presets import preset_config
 from stages.core.specs import Models, PlanningSettings
@@ -34,12 +41,14 @@ StartForCvae = Annotated[
     ),
 ]
 SAMPLES = ConfigOption(HallucinateConfig, "n_samples", 1, flag="--samples")
+REENCODE = ConfigOption(HallucinateConfig, "reencode")
 GRAPH_OPTIONS = (
     ConfigOption(GraphConfig, "weight"),
     ConfigOption(GraphConfig, "reject_implausible", flag="--reject-implausible/--keep-implausible"),
 )
 PLAN_OPTIONS = (
     SAMPLES,
+    REENCODE,
     *GRAPH_OPTIONS,
     ConfigOption(PlanConfig, "prune"),
     ConfigOption(PlanConfig, "prune_slack", flag="--slack"),
@@ -70,6 +79,11 @@ def check_weight(weight: str | None) -> None:
         raise HtmError(f"unknown --weight {weight!r}; choose one of {', '.join(WEIGHTS)}")
 
 
+def check_reencode(reencode: str | None) -> None:
+    if reencode is not None and reencode not in REENCODINGS:
+        raise HtmError(f"unknown --reencode {reencode!r}; choose one of {', '.join(REENCODINGS)}")
+
+
 def planning_settings(
     common: Common, domain: str, overrides: Overrides, device_type: str
 ) -> PlanningSettings:
@@ -77,6 +91,7 @@ def planning_settings(
     each override goes to the config that has the field."""
     values = {**overrides, "precision": resolve_precision(common.precision, device_type)}
     check_weight(values.get("weight"))
+    check_reencode(values.get("reencode"))
     turn_to = values.get("turn_to")
     if turn_to is not None and turn_to not in TURN_TARGETS:
         raise HtmError(f"unknown --turn-to {turn_to!r}; choose one of {', '.join(TURN_TARGETS)}")
@@ -116,7 +131,7 @@ def context_ood(nodes: ArtifactInfo, context: Path) -> dict[str, float] | None:
     return score
 
 
-@with_options(STAGE, (SAMPLES,))
+@with_options(STAGE, (SAMPLES, REENCODE))
 def hallucinate_command(
     context: ImagePath,
     cvae: CvaeRef = None,
@@ -137,6 +152,7 @@ def hallucinate_command(
     image = domain_image(context, "context", cvae_info.domain, allow_stretch)
     start_image = None if start is None else domain_image(start, "start", cvae_info.domain, allow_stretch)
     condition, scene = hallucination_images(cvae_info, image, start_image)
+    check_reencode(overrides.get("reencode"))
     config = preset_config(
         HallucinateConfig, common.preset, cvae_info.domain, **overrides, precision=common.precision
     )

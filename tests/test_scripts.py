@@ -85,16 +85,31 @@ def arm_store(tmp_path_factory: pytest.TempPathFactory) -> Store:
 # benchmarks/
 
 
+def latency_rows(out: str) -> list[list[str]]:
+    return [line.split() for line in out.splitlines() if line.split()[:1] == ["16"]]
+
+
 def test_plan_latency_prints_one_row_of_finite_times(wall_store: Store, capsys) -> None:
     plan_latency = script("benchmarks", "plan_latency")
     assert plan_latency.main(["--store", str(wall_store.root), "--samples", "16", "--repeats", "1"]) == 0
-    rows = [line.split() for line in capsys.readouterr().out.splitlines() if line.split()[:1] == ["16"]]
-    assert len(rows) == 1 and len(rows[0]) == 9
-    samples, nodes, *times, ratio = (float(v) for v in rows[0])
+    rows = latency_rows(capsys.readouterr().out)
+    assert len(rows) == 1 and len(rows[0]) == 10 and rows[0][1] == "pixels"
+    samples, nodes, *times, ratio = (float(v) for i, v in enumerate(rows[0]) if i != 1)
     assert 0 < nodes <= samples == 16
     assert all(math.isfinite(t) and t >= 0 for t in times) and ratio > 0
     hallucinate, embed, score, search, new_context, known = times
     assert new_context == pytest.approx(hallucinate + embed + score + search, abs=0.2)
+
+
+def test_plan_latency_times_both_judgements_of_the_samples_and_their_ratio(wall_store: Store, capsys) -> None:
+    plan_latency = script("benchmarks", "plan_latency")
+    argv = ["--store", str(wall_store.root), "--samples", "16", "--repeats", "2"]
+    assert plan_latency.main([*argv, "--reencode", "pixels", "latents"]) == 0
+    out = capsys.readouterr().out
+    rows = latency_rows(out)
+    assert [row[1] for row in rows] == ["pixels", "latents"]
+    ratio = float(out.split("new-context plan, latents / pixels: ")[1].split()[0])
+    assert ratio > 0 and math.isfinite(ratio)
 
 
 def test_plan_latency_times_a_stalls_refinement_against_the_new_context_plan(
@@ -104,9 +119,9 @@ def test_plan_latency_times_a_stalls_refinement_against_the_new_context_plan(
     argv = ["--store", str(wall_store.root), "--samples", "16", "--repeats", "1", "--refine-nodes", "8"]
     argv += ["--refine-draws", "20"]
     assert plan_latency.main(argv) == 0
-    rows = [line.split() for line in capsys.readouterr().out.splitlines() if line.split()[:1] == ["16"]]
-    assert len(rows) == 1 and len(rows[0]) == 11
-    new_context, refine, ratio = float(rows[0][6]), float(rows[0][9]), float(rows[0][10])
+    rows = latency_rows(capsys.readouterr().out)
+    assert len(rows) == 1 and len(rows[0]) == 12
+    new_context, refine, ratio = float(rows[0][7]), float(rows[0][10]), float(rows[0][11])
     assert refine > 0 and ratio == pytest.approx(refine / new_context, rel=0.05, abs=0.002)
 
 

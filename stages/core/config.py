@@ -233,6 +233,10 @@ class ForesightConfig:
     """Actions of the best sequence executed before planning again."""
 
 
+REENCODINGS = ("pixels", "latents")
+"""How oversampling judges a hallucination (`HallucinateConfig.reencode`)."""
+
+
 @dataclass(frozen=True)
 class HallucinateConfig:
     n_samples: int = 300
@@ -240,6 +244,9 @@ class HallucinateConfig:
     with one environment (the nodes of the graph)."""
     oversample: float = 1.5
     """Draw this many times n_samples and keep those the CVAE re-encodes best (1 keeps every sample)."""
+    reencode: str = "pixels"
+    """How oversampling judges a sample: `pixels` (decode the mean of q(z | o, c) again and compare the
+    images) or `latents` (compare that mean with the latent the sample came from; no second decoding)."""
     precision: str = "auto"
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""

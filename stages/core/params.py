@@ -24,6 +24,7 @@ KEYLESS: dict[str, Any] = {
     "refine_draws": 0,
     "turn_to": "off",
     "history": 0,
+    "reencode": "pixels",
 }
 """Settings left out of cache keys at these values (see `as_params`)."""
 

@@ -54,12 +54,20 @@ class CVAE(nn.Module):
     @torch.no_grad()
     def sample(self, context: torch.Tensor, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
         """n images from p(o | c) for one context image (1, 3, H, W)."""
+        return self.sample_with_latents(context, n, generator)[0]
+
+    @torch.no_grad()
+    def sample_with_latents(
+        self, context: torch.Tensor, n: int, generator: torch.Generator | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """n images from p(o | c) for one context image (1, 3, H, W), and the prior latents (n, latent_dim)
+        they were decoded from."""
         h = self.context_encoder(context)
         p_mu, p_logvar = self.prior(h).chunk(2, dim=1)
         p_logvar = p_logvar.clamp(*LOGVAR_RANGE)
         noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
         z = p_mu + noise * (0.5 * p_logvar).exp()
-        return in_chunks(lambda i, j: self.decoder(z[i:j], h.expand(j - i, -1), context), n)
+        return in_chunks(lambda i, j: self.decoder(z[i:j], h.expand(j - i, -1), context), n), z
 
     @torch.no_grad()
     def reconstruct(self, images: torch.Tensor, contexts: torch.Tensor) -> torch.Tensor:
@@ -79,6 +87,17 @@ class CVAE(nn.Module):
             return ((recon - images[i:j]) ** 2).flatten(1).sum(1)
 
         return in_chunks(error, len(images))
+
+    @torch.no_grad()
+    def latent_reencoding_error(
+        self, images: torch.Tensor, latents: torch.Tensor, context: torch.Tensor
+    ) -> torch.Tensor:
+        """Squared distance, in units of the prior's standard deviation, between the latent each image was
+        decoded from and the mean of q(z | image, c), per image of one context (1, 3, H, W). It needs the
+        encoder alone, where `reencoding_error` also decodes every image again."""
+        std = self.prior_std(context).float()
+        encoded = in_chunks(lambda i, j: self.latents_of(images[i:j], context).float(), len(images))
+        return (((encoded - latents.float()) / std) ** 2).sum(1)
 
     def _decode_posterior_mean(
         self, images: torch.Tensor, contexts: torch.Tensor, h: torch.Tensor

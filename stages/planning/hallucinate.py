@@ -34,10 +34,14 @@ def draw_nodes(cvae: CVAE, context: torch.Tensor, config: HallucinateConfig, see
     generator = torch.Generator(device=context.device).manual_seed(seed)
     drawn = max(config.n_samples, round(config.n_samples * config.oversample))
     with autocast(config.precision, context.device):
-        samples = cvae.sample(context, drawn, generator).float()
+        samples, latents = cvae.sample_with_latents(context, drawn, generator)
+        samples = samples.float()
         if drawn == config.n_samples:
             return samples
-        errors = cvae.reencoding_error(samples, context)
+        if config.reencode == "latents":
+            errors = cvae.latent_reencoding_error(samples, latents, context)
+        else:
+            errors = cvae.reencoding_error(samples, context)
     keep = torch.argsort(errors)[: config.n_samples]
     return samples[keep.sort().values]
 

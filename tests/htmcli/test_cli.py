@@ -238,6 +238,10 @@ def test_bad_device_and_weight(tiny_pipeline, tmp_path: Path) -> None:
     assert_one_line_error(
         htm_in_process("evaluate", "--preset", "tiny", "--turn-to", "left", store=store), "unknown --turn-to"
     )
+    assert_one_line_error(
+        htm_in_process("evaluate", "--preset", "tiny", "--reencode", "edges", store=store),
+        "unknown --reencode",
+    )
 
 
 def test_images_written_as_png_can_be_read_back(tmp_path: Path) -> None:

@@ -107,3 +107,15 @@ def test_many_samples_are_decoded_in_chunks_into_the_images_of_one_pass() -> Non
     assert images.shape == (n, 3, 32, 32)
     assert torch.allclose(images, one_pass, atol=1e-6)
     assert torch.allclose(errors, one_pass_errors, rtol=1e-4, atol=1e-6)
+
+
+def test_the_latent_reencoding_error_is_the_prior_scaled_distance_to_the_posterior_mean() -> None:
+    torch.manual_seed(0)
+    cvae = CVAE(32, 4, (8, 16, 32)).eval()
+    context, n = torch.rand(1, 3, 32, 32), DECODE_CHUNK + 5
+    images, latents = cvae.sample_with_latents(context, n, torch.Generator().manual_seed(3))
+    errors = cvae.latent_reencoding_error(images, latents, context)
+    expected = (((cvae.latents_of(images, context) - latents) / cvae.prior_std(context)) ** 2).sum(1)
+    assert torch.allclose(images, cvae.sample(context, n, torch.Generator().manual_seed(3)))
+    assert errors.shape == (n,) and torch.allclose(errors, expected, rtol=1e-4, atol=1e-6)
+    assert cvae.latent_reencoding_error(images, cvae.latents_of(images, context), context).abs().max() < 1e-8
