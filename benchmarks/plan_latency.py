@@ -4,15 +4,16 @@ As in `htm plan`: hallucinate draws the quick preset's oversampled set and keeps
 best; embed includes the plausibility scores, and the graph holds the samples above the floor. A new context
 pays for all four; a second plan in a known context reuses the graph artifact and only embeds
 start and goal, scores their rows and columns, and searches. The figure of merit is the ratio of the two,
-measured in the same run. Uses the newest cvae and connectivity artifacts of a store (default: the networks
-of the quick preset with random weights, which cost the same to run). With `--refine-nodes K` it also times
+measured in the same run. Uses a store's cvae and connectivity artifacts (`--cvae`, `--connectivity`; the
+newest by default; without a store, the networks of the quick preset with random weights, which cost the same
+to run). With `--refine-nodes K` it also times
 what an episode's stall adds with `--refine-nodes K`: K nodes hallucinated for start -> goal, added to
 the graph, and the plan over the grown graph, as a ratio to the new-context plan (`--refine-draws N`: the
 K of N prior draws that the energy model links most strongly to start or goal). `--reencode pixels latents`
 times both ways of judging the oversampled set in alternating rounds and prints their ratio.
 
-    python benchmarks/plan_latency.py [--store DIR] [--connectivity ID] [--samples 300 1000] [--repeats 5]
-        [--domain wall] [--refine-nodes 30] [--refine-draws 500] [--reencode pixels latents]
+    python benchmarks/plan_latency.py [--store DIR] [--cvae ID] [--connectivity ID] [--samples 300 1000]
+        [--repeats 5] [--domain wall] [--refine-nodes 30] [--refine-draws 500] [--reencode pixels latents]
 """
 
 from __future__ import annotations
@@ -54,18 +55,19 @@ T = TypeVar("T")
 
 
 def networks(
-    store: Path | None, connectivity: str | None, preset: str = "quick"
+    store: Path | None, connectivity: str | None, preset: str = "quick", cvae: str | None = None
 ) -> tuple[CVAE, Connectivity]:
-    """The store's newest cvae and connectivity, or the preset's networks with random weights."""
+    """The store's cvae and connectivity (by id, or the newest), or the preset's networks with random
+    weights."""
     if store is not None:
         s = Store(store)
-        return load_cvae(s.resolve(None, "cvae"), CPU), load_connectivity(
+        return load_cvae(s.resolve(cvae, "cvae"), CPU), load_connectivity(
             s.resolve(connectivity, "connectivity"), CPU
         )
     cvae_cfg, cpc_cfg = preset_config(CvaeConfig, preset), preset_config(CpcConfig, preset)
-    cvae = CVAE(cvae_cfg.image_size, cvae_cfg.latent_dim, cvae_cfg.channels).eval()
+    untrained = CVAE(cvae_cfg.image_size, cvae_cfg.latent_dim, cvae_cfg.channels).eval()
     cpc = Connectivity(cpc_cfg.image_size, cpc_cfg.z_dim, cpc_cfg.channels).eval()
-    return cvae, cpc
+    return untrained, cpc
 
 
 def timed(fn: Callable[[], T]) -> tuple[T, float]:
@@ -188,6 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--store", type=Path)
     parser.add_argument("--connectivity", help="The connectivity id (default: the store's newest).")
+    parser.add_argument("--cvae", help="The cvae id (default: the store's newest).")
     parser.add_argument("--samples", type=int, nargs="+", default=[300, 1000])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--precision", choices=PRECISIONS, default="auto")
@@ -204,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     precision = resolve(args.precision, "cpu")
-    cvae, cpc = networks(args.store, args.connectivity)
+    cvae, cpc = networks(args.store, args.connectivity, cvae=args.cvae)
     prepare(cvae, precision)
     print(f"precision: {precision}")
     images = task_images(cvae.hparams["image_size"], args.domain)
