@@ -65,6 +65,7 @@ EXECUTE_OPTIONS = (
         avoid_stalled=None,
         avoid_alike=None,
         densify_after=0,
+        freeze_steps=0,
         refine_nodes=0,
         refine_draws=0,
     ),

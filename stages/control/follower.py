@@ -80,6 +80,15 @@ def stalled_region(planner: Planner, plan: VisualPlan, follower: Follower, alike
     return planner.alike(stuck_on, follower.reach_threshold(plan)) if alike else [stuck_on]
 
 
+STILL_LEVEL = 2
+"""Largest change of any pixel value (of 255) between two observations that still counts as none."""
+
+
+def unchanged(before: np.ndarray, after: np.ndarray) -> bool:
+    """Whether two uint8 observations show the same scene."""
+    return int(np.abs(after.astype(np.int16) - before).max()) <= STILL_LEVEL
+
+
 Densify = Callable[[], Planner]
 """Builds the planner over a denser graph of the same context."""
 
@@ -120,11 +129,11 @@ def run_episode(
 
     obs = resize(images.start, size)
     plan = replan(obs)
-    stalled, stalls, last_target = 0, 0, follower.target
+    stalled, stalls, last_target, frozen = 0, 0, follower.target, 0
     for step in range(limits.max_steps):
         if domain.distance(episode.states[-1], task.goal) <= limits.stop_threshold:
             break
-        is_stalled = stalled >= limits.stall_steps
+        is_stalled = stalled >= limits.stall_steps or 0 < config.freeze_steps <= frozen
         stalls += is_stalled
         if step and (step % limits.replan_every == 0 or is_stalled):
             if densify is not None and is_stalled and stalls == config.densify_after:
@@ -140,6 +149,7 @@ def run_episode(
                     planner = follower.planner = refined(episode, planner, extra)
                 episode.avoided.extend(n for n in region if n not in set(episode.avoided))
             plan, stalled = replan(obs), 0
+            frozen = 0 if is_stalled else frozen
             last_target = follower.target
         action = follower.act(obs, plan)
         turning = False
@@ -151,7 +161,8 @@ def run_episode(
         episode.actions.append(action.astype(np.float32))
         episode.states.append(domain.step(action).copy())
         episode.observations.append(domain.render())
-        obs = resize(episode.observations[-1], size)
+        before, obs = obs, resize(episode.observations[-1], size)
+        frozen = frozen + 1 if unchanged(before, obs) else 0
     score_outcome(episode, domain, task, limits)
     return episode
 

@@ -287,6 +287,9 @@ class ExecuteConfig:
     """Waypoints past the current one that the controller may skip to when they look reachable."""
     stall_steps: int = 30
     """Replan at once when the waypoint has not advanced for this many steps."""
+    freeze_steps: int = 0
+    """Also a stall: the observation has not changed for this many steps (an agent pressed into a wall
+    that each replan sends the same way; 0: not watched)."""
     avoid_stalled: bool = True
     """Leave a waypoint the controller stalled on out of every later plan of the episode."""
     avoid_alike: bool = True

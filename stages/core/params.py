@@ -25,6 +25,7 @@ KEYLESS: dict[str, Any] = {
     "turn_to": "off",
     "history": 0,
     "reencode": "pixels",
+    "freeze_steps": 0,
 }
 """Settings left out of cache keys at these values (see `as_params`)."""
 

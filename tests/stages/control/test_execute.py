@@ -9,7 +9,7 @@ import torch
 
 from stages.control.episode import Episode
 from stages.control.execute import run_tasks
-from stages.control.follower import Follower, run_episode
+from stages.control.follower import STILL_LEVEL, Follower, run_episode, unchanged
 from stages.core.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
 from stages.core.specs import Models, PlanningSettings
 from stages.data.tasks import held_out_task, render_task
@@ -238,19 +238,20 @@ def stuck_episode(
     densify: Callable[[], StuckPlanner] | None = None,
     densify_after: int = 2,
     refiner: TwoNodesBetween | None = None,
+    still_agent: bool = False,
+    **execute: int,
 ) -> tuple[Episode, StuckPlanner]:
     """12 steps on a plan the controller never advances along, replanning after every 3."""
     planner = stuck_planner(planner_type)
     domain = make_domain("wall")
+    limits = {"max_steps": 12, "replan_every": 1000, "stall_steps": 3} | execute
     config = ExecuteConfig(
-        max_steps=12,
-        replan_every=1000,
-        stall_steps=3,
-        avoid_stalled=avoid_stalled,
-        avoid_alike=avoid_alike,
-        densify_after=densify_after,
+        **limits, avoid_stalled=avoid_stalled, avoid_alike=avoid_alike, densify_after=densify_after
     )
     inverse = InverseModel(32, (8,), 2, 0.05)
+    if still_agent:
+        for parameter in inverse.parameters():  # acts with zero force: the block never moves
+            torch.nn.init.zeros_(parameter)
     task = held_out_task(domain, "test", 0)
     episode = run_episode(domain, task, planner, inverse, config, CPU, densify, refiner)  # type: ignore[arg-type]
     domain.close()
@@ -286,6 +287,24 @@ def test_a_waypoint_the_controller_stalls_on_is_avoided_afterwards() -> None:
     assert episode.avoided == [0, 1, 2]
     assert planner.calls == [[], [0], [0, 1], [0, 1, 2]]
     assert [plan.nodes[1] for plan in episode.plans] == [0, 1, 2, 3]
+
+
+def test_an_observation_is_unchanged_up_to_a_small_change_of_any_pixel() -> None:
+    image = np.full((8, 8, 3), 100, np.uint8)
+    moved = image.copy()
+    moved[3, 4, 1] += STILL_LEVEL
+    assert unchanged(image, moved)
+    moved[3, 4, 1] += 1
+    assert not unchanged(image, moved) and not unchanged(moved, image)
+
+
+def test_an_observation_that_does_not_change_is_a_stall_even_between_periodic_replans() -> None:
+    frozen = {"replan_every": 2, "stall_steps": 1000}
+    episode, planner = stuck_episode(avoid_stalled=True, still_agent=True, **frozen, freeze_steps=3)
+    assert episode.avoided == [0, 1, 2] and planner.calls[-1] == [0, 1, 2]
+    assert all(np.array_equal(o, episode.observations[0]) for o in episode.observations)
+    unwatched, _ = stuck_episode(avoid_stalled=True, still_agent=True, **frozen, freeze_steps=0)
+    assert unwatched.avoided == [] and len(unwatched.plans) == 6
 
 
 def test_stalled_waypoints_stay_in_plans_when_avoidance_is_off() -> None:
