@@ -63,6 +63,10 @@ def _block_free(states: np.ndarray) -> np.ndarray:
     return (~holds_block(states)).astype(np.int64)
 
 
+_QUICK_INVERSE: dict[str, Any] = {"epochs": 20, "encoder": "keypoints"}
+"""The keypoint encoder's inverse model reached the goal in 19 of 42 tasks over three seeds, against 13 with
+stride-2 convolutions and the same plans (docs/experiments/2026-12-21-keypoint-encoder-full-length.md)."""
+
 SPEC = DomainSpec(
     name="arm",
     action_dim=2,
@@ -82,12 +86,13 @@ SPEC = DomainSpec(
         "tiny": {
             CollectConfig: {"n_contexts": 1, "n_trajectories": 12, "trajectory_length": 10},
             CpcConfig: _REAL_FRAMES_ONLY,
+            InverseConfig: {"encoder": "keypoints"},
             GraphConfig: {"reject_implausible": False},
         },
         "quick": {
             CollectConfig: {"n_contexts": 1, "n_trajectories": 200, "trajectory_length": 50},
             CpcConfig: _QUICK_CPC,
-            InverseConfig: {"epochs": 20},
+            InverseConfig: _QUICK_INVERSE,
             GraphConfig: {"reject_implausible": False},
             EvaluateConfig: {"n_tasks": 14},
         },

@@ -23,9 +23,16 @@ FOREGROUND = {"foreground_weight": 20.0}
 """The ball is a few pixels of the CVAE's 32: unweighted, its decoder learns the bare maze (KL 0, every
 hallucination without a ball); weighted 20 times, it places the ball (KL 18.6 nats at the quick preset)."""
 
-# The ball keeps its momentum and an image shows no velocity, so the inverse model's action is a guess that
-# only a prompt replan corrects: replanning every 10 steps rather than 30, with an inverse model trained 20
-# epochs rather than 4, took seed 0's quick run from 0.70 to 0.95 (docs/experiments, 2026-12-18).
+QUICK_INVERSE = {"epochs": 20, "history": 1, "max_k": 2}
+"""The ball keeps its momentum, which one image does not show: the inverse model also sees the previous
+frame, and learns from targets one or two steps ahead, where the action taken decides most of the way."""
+QUICK_EXECUTE = {"freeze_steps": 10}
+"""A ball pressed into a wall's corner by each replan's same action is a stall after 10 unchanged frames.
+With the inverse model above it took seeds 0 / 1 / 2 from 0.80 / 0.75 / 0.75 to 0.90 / 0.95 / 0.90
+(docs/experiments/2026-12-21-maze-history-short-targets-frozen-stalls.md)."""
+
+# Replanning every 10 steps rather than 30, with an inverse model trained 20 epochs rather than 4, took seed
+# 0's quick run from 0.70 to 0.95 (docs/experiments, 2026-12-18).
 SPEC = DomainSpec(
     name="maze",
     action_dim=2,
@@ -43,12 +50,14 @@ SPEC = DomainSpec(
         "tiny": {
             CollectConfig: {"n_contexts": 4, "n_trajectories": 4, "trajectory_length": 10},
             CvaeConfig: FOREGROUND,
-            ExecuteConfig: {"max_steps": 20, "replan_every": 10},
+            InverseConfig: {"history": 1, "max_k": 2},
+            ExecuteConfig: {"max_steps": 20, "replan_every": 10, "freeze_steps": 10},
         },
         "quick": {
             CollectConfig: {"n_contexts": 80, "n_trajectories": 20, "trajectory_length": 25},
             CvaeConfig: FOREGROUND,
-            InverseConfig: {"epochs": 20},
+            InverseConfig: QUICK_INVERSE,
+            ExecuteConfig: QUICK_EXECUTE,
         },
         "paper": {CvaeConfig: FOREGROUND},
     },
