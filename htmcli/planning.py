@@ -75,14 +75,14 @@ EXECUTE_OPTIONS = (
 )
 
 
+def check_choice(flag: str, value: str | None, choices: tuple[str, ...]) -> None:
+    """One line naming the choices when an option's value is not among them."""
+    if value is not None and value not in choices:
+        raise HtmError(f"unknown {flag} {value!r}; choose one of {', '.join(choices)}")
+
+
 def check_weight(weight: str | None) -> None:
-    if weight is not None and weight not in WEIGHTS:
-        raise HtmError(f"unknown --weight {weight!r}; choose one of {', '.join(WEIGHTS)}")
-
-
-def check_reencode(reencode: str | None) -> None:
-    if reencode is not None and reencode not in REENCODINGS:
-        raise HtmError(f"unknown --reencode {reencode!r}; choose one of {', '.join(REENCODINGS)}")
+    check_choice("--weight", weight, WEIGHTS)
 
 
 def planning_settings(
@@ -92,10 +92,8 @@ def planning_settings(
     each override goes to the config that has the field."""
     values = {**overrides, "precision": resolve_precision(common.precision, device_type)}
     check_weight(values.get("weight"))
-    check_reencode(values.get("reencode"))
-    turn_to = values.get("turn_to")
-    if turn_to is not None and turn_to not in TURN_TARGETS:
-        raise HtmError(f"unknown --turn-to {turn_to!r}; choose one of {', '.join(TURN_TARGETS)}")
+    check_choice("--reencode", values.get("reencode"), REENCODINGS)
+    check_choice("--turn-to", values.get("turn_to"), TURN_TARGETS)
     slack = values.get("prune_slack")
     if slack is not None and not 0 < slack <= 1:
         raise HtmError(f"--slack must lie in (0, 1], got {slack}")
@@ -144,6 +142,7 @@ def hallucinate_command(
 ) -> None:
     """Sample N images of possible states in a new context from the CVAE. Reads a `cvae` and the context
     image; writes a `nodes` artifact and a PNG contact sheet of the samples beside it."""
+    check_choice("--reencode", overrides.get("reencode"), REENCODINGS)
     session = common.session()
     cvae_info = session.resolve(cvae, "cvae")
     from stages.planning.task_graph import conditioned_on_start, hallucination_images
@@ -153,7 +152,6 @@ def hallucinate_command(
     image = domain_image(context, "context", cvae_info.domain, allow_stretch)
     start_image = None if start is None else domain_image(start, "start", cvae_info.domain, allow_stretch)
     condition, scene = hallucination_images(cvae_info, image, start_image)
-    check_reencode(overrides.get("reencode"))
     config = preset_config(
         HallucinateConfig, common.preset, cvae_info.domain, **overrides, precision=common.precision
     )
