@@ -34,15 +34,15 @@ def check_image_size(size: int, channels: tuple[int, ...]) -> None:
 
 
 def check_encoder(config: CpcConfig | InverseConfig) -> None:
-    """The encoder is one the networks know; the keypoint trunk halves the image once, the other at every
-    layer."""
+    """The encoder is one the networks know; the keypoint trunk halves the image once, the convolutional one
+    at every layer."""
     from stages.nets.keypoints import ENCODERS
 
     if config.encoder not in ENCODERS:
         raise HtmError(f"unknown --encoder {config.encoder!r}; choose one of {', '.join(ENCODERS)}")
-    if config.encoder == "conv":
+    if config.encoder in ("conv", "both"):
         check_image_size(config.image_size, config.channels)
-    elif config.image_size % 2:
+    if config.encoder != "conv" and config.image_size % 2:
         raise HtmError(f"--image-size must be even for the keypoint encoder, not {config.image_size}")
 
 

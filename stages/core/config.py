@@ -72,11 +72,12 @@ class CpcConfig:
     encoder: str = "conv"
     """`conv`: stride-2 convolutions and a linear layer; `keypoints`: 3 x 3 convolutions that keep half the
     image's side, a spatial softmax over `keypoints` learned maps and a head on their expected positions, for
-    a small object's position."""
+    a small object's position; `both`: the two side by side, one linear layer over the convolutional map
+    and the keypoints' features."""
     keypoints: int = 32
-    """Feature maps of the `keypoints` encoder, each giving one (x, y)."""
+    """Feature maps of the `keypoints` (and `both`) encoder, each giving one (x, y)."""
     keypoint_channels: tuple[int, ...] = (16, 32, 32)
-    """Widths of the `keypoints` encoder's 3 x 3 convolutions (only the second has stride 2); about the
+    """Widths of the keypoint encoder's 3 x 3 convolutions (only the second has stride 2); about the
     arithmetic of the stride-2 trunk of (32, 64, 128) at 32 pixels."""
     epochs: int = 20
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
@@ -128,11 +129,12 @@ class InverseConfig:
     encoder: str = "conv"
     """`conv`: stride-2 convolutions and a linear layer; `keypoints`: 3 x 3 convolutions that keep half the
     image's side, a spatial softmax over `keypoints` learned maps and a head on their expected positions, for
-    a small object's position."""
+    a small object's position; `both`: the two side by side, one linear layer over the convolutional map
+    and the keypoints' features."""
     keypoints: int = 32
-    """Feature maps of the `keypoints` encoder, each giving one (x, y)."""
+    """Feature maps of the `keypoints` (and `both`) encoder, each giving one (x, y)."""
     keypoint_channels: tuple[int, ...] = (16, 32, 32)
-    """Widths of the `keypoints` encoder's 3 x 3 convolutions (only the second has stride 2); about the
+    """Widths of the keypoint encoder's 3 x 3 convolutions (only the second has stride 2); about the
     arithmetic of the stride-2 trunk of (32, 64, 128) at 32 pixels."""
     epochs: int = 10
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""

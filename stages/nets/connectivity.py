@@ -8,7 +8,7 @@ import torch
 from torch import nn
 
 from stages.nets.cvae import CVAE
-from stages.nets.keypoints import ENCODERS, KeypointEncoder
+from stages.nets.keypoints import DEFAULT_KEYPOINT_CHANNELS, ENCODERS, KeypointEncoder, KeypointsBesideConv
 from stages.nets.layers import ConvEncoder
 
 
@@ -22,6 +22,7 @@ class Connectivity(nn.Module):
         channels: tuple[int, ...],
         encoder: str = "conv",
         keypoints: int = 32,
+        keypoint_channels: tuple[int, ...] = DEFAULT_KEYPOINT_CHANNELS,
     ) -> None:
         super().__init__()
         self.hparams: dict[str, Any] = {"image_size": image_size, "z_dim": z_dim, "channels": list(channels)}
@@ -29,6 +30,13 @@ class Connectivity(nn.Module):
         if encoder == "keypoints":
             self.hparams |= {"encoder": encoder, "keypoints": keypoints}
             self.encoder = KeypointEncoder(6, channels, keypoints, z_dim)
+        elif encoder == "both":
+            self.hparams |= {
+                "encoder": encoder,
+                "keypoints": keypoints,
+                "keypoint_channels": list(keypoint_channels),
+            }
+            self.encoder = KeypointsBesideConv(6, image_size, channels, keypoint_channels, keypoints, z_dim)
         elif encoder == "conv":
             self.encoder = ConvEncoder(6, image_size, channels, z_dim)
         else:
@@ -51,7 +59,8 @@ class Connectivity(nn.Module):
 
     def init_encoder_from(self, cvae: CVAE) -> None:
         """Copy the CVAE posterior's convolutions (the same (o, c) input and widths) into the encoder; a
-        keypoint encoder, whose trunk has another shape, keeps its own start."""
-        if not isinstance(self.encoder, ConvEncoder):
+        keypoint encoder, whose trunk has another shape, keeps its own start (`both` starts its convolutions
+        from the CVAE and its keypoints from random weights)."""
+        if not isinstance(self.encoder, ConvEncoder | KeypointsBesideConv):
             return
         self.encoder.trunk.load_state_dict(cvae.posterior.trunk.state_dict())

@@ -9,6 +9,7 @@ from torch import nn
 from stages.nets.connectivity import Connectivity
 from stages.nets.cvae import CVAE
 from stages.nets.inverse import InverseModel
+from stages.nets.keypoints import DEFAULT_KEYPOINT_CHANNELS
 
 DECODERS = ("paint", "object")
 
@@ -37,6 +38,7 @@ def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
             channels,
             hparams.get("encoder", "conv"),
             hparams.get("keypoints", 32),
+            tuple(hparams.get("keypoint_channels", DEFAULT_KEYPOINT_CHANNELS)),
         )
     if kind == "inverse":
         return InverseModel(
@@ -48,6 +50,7 @@ def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
             hparams.get("encoder", "conv"),
             hparams.get("keypoints", 32),
             hparams.get("history", 0),
+            tuple(hparams.get("keypoint_channels", DEFAULT_KEYPOINT_CHANNELS)),
         )
     if kind == "video":
         from stages.nets.video import VideoPredictor

@@ -7,7 +7,7 @@ from typing import Any
 import torch
 from torch import nn
 
-from stages.nets.keypoints import ENCODERS, KeypointEncoder
+from stages.nets.keypoints import DEFAULT_KEYPOINT_CHANNELS, ENCODERS, KeypointEncoder, KeypointsBesideConv
 from stages.nets.layers import conv_trunk, trunk_features
 
 HIDDEN = 256
@@ -32,6 +32,7 @@ class InverseModel(nn.Module):
         encoder: str = "conv",
         keypoints: int = 32,
         history: int = 0,
+        keypoint_channels: tuple[int, ...] = DEFAULT_KEYPOINT_CHANNELS,
     ) -> None:
         super().__init__()
         self.hparams: dict[str, Any] = {
@@ -42,9 +43,12 @@ class InverseModel(nn.Module):
             **({"bins": bins} if bins else {}),
             **({"encoder": encoder, "keypoints": keypoints} if encoder != "conv" else {}),
             **({"history": history} if history else {}),
+            **({"keypoint_channels": list(keypoint_channels)} if encoder == "both" else {}),
         }
         self.history = history
-        self.trunk, features = _trunk(3 * (3 + history), image_size, channels, encoder, keypoints)
+        self.trunk, features = _trunk(
+            3 * (3 + history), image_size, channels, encoder, keypoints, keypoint_channels
+        )
         self.head = nn.Sequential(
             nn.Linear(features, HIDDEN),
             nn.LeakyReLU(0.2),
@@ -90,11 +94,18 @@ class InverseModel(nn.Module):
 
 
 def _trunk(
-    inputs: int, image_size: int, channels: tuple[int, ...], encoder: str, keypoints: int
+    inputs: int,
+    image_size: int,
+    channels: tuple[int, ...],
+    encoder: str,
+    keypoints: int,
+    keypoint_channels: tuple[int, ...],
 ) -> tuple[nn.Module, int]:
     """The network that turns the stacked images (`inputs` channels) into features, and how many it gives."""
     if encoder == "keypoints":
         return KeypointEncoder(inputs, channels, keypoints, HIDDEN), HIDDEN
+    if encoder == "both":
+        return KeypointsBesideConv(inputs, image_size, channels, keypoint_channels, keypoints, HIDDEN), HIDDEN
     if encoder == "conv":
         return conv_trunk(inputs, channels), trunk_features(image_size, channels)
     raise ValueError(f"unknown encoder {encoder!r}; choose one of {', '.join(ENCODERS)}")

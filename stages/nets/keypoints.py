@@ -8,8 +8,13 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-ENCODERS = ("conv", "keypoints")
-"""`conv`: stride-2 convolutions and a linear layer over the flattened map; `keypoints`: this module."""
+from stages.nets.layers import conv_trunk, trunk_features
+
+ENCODERS = ("conv", "keypoints", "both")
+"""`conv`: stride-2 convolutions and a linear layer over the flattened map; `keypoints`: `KeypointEncoder`;
+`both`: `KeypointsBesideConv`."""
+
+DEFAULT_KEYPOINT_CHANNELS = (16, 32, 32)
 
 
 def coordinate_grid(height: int, width: int, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
@@ -71,3 +76,27 @@ class KeypointEncoder(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.keypoints(x).to(x.dtype))
+
+
+class KeypointsBesideConv(nn.Module):
+    """Images (B, C, H, W) in [0, 1] -> vectors (B, out_dim) from two views side by side: the flattened map of
+    stride-2 convolutions (the scene's layout: walls, the hand) and the keypoints' positions (where a small
+    object lies), joined by one linear layer. `trunk` has the shape of `ConvEncoder.trunk`, so it can start
+    from a trained CVAE's posterior."""
+
+    def __init__(
+        self,
+        in_channels: int,
+        image_size: int,
+        channels: tuple[int, ...],
+        keypoint_channels: tuple[int, ...],
+        keypoints: int,
+        out_dim: int,
+    ) -> None:
+        super().__init__()
+        self.trunk = conv_trunk(in_channels, channels)
+        self.points = KeypointEncoder(in_channels, keypoint_channels, keypoints, out_dim)
+        self.head = nn.Linear(trunk_features(image_size, channels) + out_dim, out_dim)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(torch.cat([self.trunk(x), self.points(x)], dim=1))

@@ -55,7 +55,12 @@ def train_cpc(
             )
         torch.manual_seed(seed)
         model = Connectivity(
-            config.image_size, config.z_dim, encoder_channels(config), config.encoder, config.keypoints
+            config.image_size,
+            config.z_dim,
+            encoder_channels(config),
+            config.encoder,
+            config.keypoints,
+            config.keypoint_channels,
         ).to(device)
         if cvae is not None and config.init_from_cvae and tuple(cvae.hparams["channels"]) == config.channels:
             model.init_encoder_from(cvae)

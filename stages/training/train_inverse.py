@@ -82,6 +82,7 @@ def new_inverse_model(config: InverseConfig, frames: Frames, device: torch.devic
         config.encoder,
         config.keypoints,
         config.history,
+        config.keypoint_channels,
     )
     return model.to(device)
 

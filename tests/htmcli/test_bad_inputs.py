@@ -73,11 +73,15 @@ CASES: dict[str, tuple[object, str]] = {
     ),
     "unknown encoder": (
         lambda i: ["train-cpc", "--preset", "tiny", "--encoder", "dense"],
-        "unknown --encoder 'dense'; choose one of conv, keypoints",
+        "unknown --encoder 'dense'; choose one of conv, keypoints, both",
     ),
     "odd image size for keypoints": (
         lambda i: ["train-inverse", "--preset", "tiny", "--encoder", "keypoints", "--image-size", "15"],
         "--image-size must be even for the keypoint encoder, not 15",
+    ),
+    "image size the convolutions of both cannot halve": (
+        lambda i: ["train-cpc", "--preset", "tiny", "--encoder", "both", "--image-size", "30"],
+        "--image-size must be a multiple of",
     ),
     "zero keypoints": (lambda i: ["train-cpc", "--keypoints", "0"], "--keypoints must be at least 1"),
     "sweep seeds not integers": (

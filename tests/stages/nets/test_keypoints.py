@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from stages.nets.connectivity import Connectivity
+from stages.nets.cvae import CVAE
 from stages.nets.factory import build
 from stages.nets.inverse import InverseModel
 from stages.nets.keypoints import SpatialSoftmax, add_coordinates, coordinate_grid
@@ -67,6 +68,31 @@ def test_the_keypoint_inverse_model_is_rebuilt_and_the_convolutional_one_keeps_i
     assert actions.shape == (2, 2) and float(actions.detach().abs().max()) <= 0.5
     assert torch.equal(rebuilt(*images), actions)
     assert "encoder" not in InverseModel(16, (8, 8), 2, 0.5).hparams
+
+
+def test_keypoints_beside_convolutions_start_from_the_cvae_and_are_rebuilt_with_their_widths() -> None:
+    torch.manual_seed(0)
+    cvae = CVAE(16, 4, (8, 8))
+    model = Connectivity(16, 8, (8, 8), encoder="both", keypoints=4, keypoint_channels=(4, 6))
+    model.init_encoder_from(cvae)
+    assert torch.equal(model.encoder.trunk[0].weight, cvae.posterior.trunk[0].weight)
+    assert model.encoder.points.softmax.maps.in_channels == 6
+    obs, context = torch.rand(3, 3, 16, 16), torch.rand(3, 3, 16, 16)
+    z = model.embed(obs, context)
+    z.sum().backward()
+    assert model.encoder.points.softmax.log_temperature.grad is not None
+    assert model.encoder.trunk[0].weight.grad is not None
+    rebuilt = build("connectivity", model.hparams)
+    rebuilt.load_state_dict(model.state_dict())
+    assert torch.equal(rebuilt.embed(obs, context), z)
+
+
+def test_the_inverse_model_sees_keypoints_beside_convolutions() -> None:
+    model = InverseModel(16, (8, 8), 2, 0.5, encoder="both", keypoints=4, keypoint_channels=(4, 6))
+    rebuilt = build("inverse", model.hparams)
+    rebuilt.load_state_dict(model.state_dict())
+    images = [torch.rand(2, 3, 16, 16) for _ in range(3)]
+    assert torch.equal(rebuilt(*images), model(*images))
 
 
 def test_an_unknown_encoder_is_refused() -> None:
