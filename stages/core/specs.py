@@ -34,8 +34,10 @@ CPC_VERSION = 3
 INVERSE_VERSION = 1
 CLASSIFIER_VERSION = 1
 VIDEO_VERSION = 1
-EXECUTE_VERSION = 3
-EVALUATE_VERSION = 3
+EXECUTE_VERSION = 4
+"""4: executions over nodes of hallucinate version 5 (the object decoder's own samples)."""
+EVALUATE_VERSION = 4
+"""4: evaluations over nodes of hallucinate version 5 (the object decoder's own samples)."""
 
 
 @dataclass(frozen=True)

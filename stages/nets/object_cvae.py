@@ -125,20 +125,24 @@ class ObjectCVAE(CVAE):
     def _prior_sample(self, noise: torch.Tensor) -> torch.Tensor:
         return self.pose_prior[0] + noise * (0.5 * soft_clamp(self.pose_prior[1])).exp()
 
-    def _render_prior(self, n: int, context: torch.Tensor, generator: torch.Generator | None) -> torch.Tensor:
-        """n poses from the prior, each rendered in the shared context or in its own."""
+    def _render_prior(
+        self, n: int, context: torch.Tensor, generator: torch.Generator | None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """n poses from the prior, each rendered in the shared context or in its own, and the poses."""
         noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
         z = self._prior_sample(noise)
         shared = len(context) == 1
-        return in_chunks(lambda i, j: self.render(z[i:j], context if shared else context[i:j]), n)
+        return in_chunks(lambda i, j: self.render(z[i:j], context if shared else context[i:j]), n), z
 
     @torch.no_grad()
-    def sample(self, context: torch.Tensor, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
+    def sample_with_latents(
+        self, context: torch.Tensor, n: int, generator: torch.Generator | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
         return self._render_prior(n, context, generator)
 
     @torch.no_grad()
     def sample_batch(self, contexts: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
-        return self._render_prior(len(contexts), contexts, generator)
+        return self._render_prior(len(contexts), contexts, generator)[0]
 
     @torch.no_grad()
     def latents_of(self, images: torch.Tensor, context: torch.Tensor) -> torch.Tensor:

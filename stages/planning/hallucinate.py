@@ -19,8 +19,9 @@ from stages.nets.layers import to_tensor, to_uint8
 from stages.nets.load import load_cvae
 from stages.planning.context_ood import score_context, training_contexts
 
-VERSION = 4
-"""4: in bfloat16 the decoder adds the shared context image's share of its last convolutions once.
+VERSION = 5
+"""5: a CVAE with the object decoder draws its nodes from its own prior and renderer.
+4: in bfloat16 the decoder adds the shared context image's share of its last convolutions once.
 3: the summary holds the context's out-of-distribution score (`context_ood`)."""
 
 

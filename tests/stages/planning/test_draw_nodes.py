@@ -6,6 +6,7 @@ import torch
 from stages.core.config import HallucinateConfig
 from stages.core.params import as_params
 from stages.nets.cvae import CVAE
+from stages.nets.factory import DECODERS, make_cvae
 from stages.planning.hallucinate import draw_nodes
 
 
@@ -38,3 +39,15 @@ def test_the_pixel_judgement_stays_out_of_the_cache_key() -> None:
     config = HallucinateConfig()
     assert "reencode" not in as_params(config)
     assert as_params(dataclasses.replace(config, reencode="latents"))["reencode"] == "latents"
+
+
+@pytest.mark.parametrize("decoder", DECODERS)
+def test_every_decoder_draws_its_nodes_from_its_own_prior(decoder: str) -> None:
+    torch.manual_seed(0)
+    cvae = make_cvae(32, 4, (8, 16, 32), decoder).eval()
+    context = torch.rand(1, 3, 32, 32)
+    config = HallucinateConfig(n_samples=12, oversample=1.0, precision="fp32")
+    images, latents = cvae.sample_with_latents(context, 12, torch.Generator().manual_seed(3))
+    assert torch.equal(draw_nodes(cvae, context, config, seed=3), images)
+    assert torch.equal(cvae.sample(context, 12, torch.Generator().manual_seed(3)), images)
+    torch.testing.assert_close(cvae.decode_latents(latents, context), images)
