@@ -125,7 +125,8 @@ def run_episode(
         the plan's for a waypoint; None where the target is not turned onto."""
         if follower.target == len(plan.nodes) - 1:
             return episode.observations[-1], images.goal
-        return (obs, plan.images[follower.target]) if turner is not None and turner.every_waypoint else None
+        onto_waypoints = turner is not None and turner.turns_onto_waypoints(stalls)
+        return (obs, plan.images[follower.target]) if onto_waypoints else None
 
     obs = resize(images.start, size)
     plan = replan(obs)

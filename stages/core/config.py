@@ -271,7 +271,7 @@ class PlanConfig:
     """The pruning threshold is this fraction of the tightest connecting threshold (1 = tightest)."""
 
 
-TURN_TARGETS = ("off", "goal", "waypoint")
+TURN_TARGETS = ("off", "goal", "waypoint", "stalled")
 """What the controller's `turn_to` turns the agent onto."""
 
 
@@ -317,7 +317,8 @@ class ExecuteConfig:
     turn_to: str = "off"
     """Where the domain reads turns from images (insertion): `goal`: once the agent lies at the goal's
     position, turn it onto the goal's orientation the shorter way, one way kept near a half turn, in place
-    of the inverse model's torques; `waypoint`: the same at every waypoint; `off`."""
+    of the inverse model's torques; `waypoint`: the same at every waypoint; `stalled`: at the goal, and at
+    every waypoint once the episode has stalled; `off`."""
 
 
 @dataclass(frozen=True)

@@ -177,6 +177,13 @@ def test_turning_onto_waypoints_turns_onto_one_that_shows_the_goal() -> None:
     assert not episode.success and episode.turn_steps == 0
 
 
+def test_turning_onto_waypoints_after_a_stall_waits_for_the_first_stall() -> None:
+    episode = turned_at_goal_episode("stalled", via_waypoint=True)
+    assert episode.success
+    assert len(episode.plans) == 2, "the still controller stalls once, then turns onto the waypoint"
+    assert episode.turn_steps <= len(episode.actions) - 5
+
+
 def test_a_new_target_begins_a_new_turn() -> None:
     readings = iter(TurnReading(turn, 0.0) for turn in [3.0, -3.1, -3.1])
     turner = TargetTurn(
