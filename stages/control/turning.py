@@ -89,27 +89,22 @@ class TargetTurn:
     """A committed turn onto the controller's current target image (the goal only, every waypoint, or
     every waypoint once the episode has stalled), begun anew whenever the target changes."""
 
-    def __init__(
-        self, goal_turn: GoalTurn, every_waypoint: bool, waypoints_after_stall: bool = False
-    ) -> None:
+    def __init__(self, goal_turn: GoalTurn, turn_to: str) -> None:
+        """`turn_to`: `goal`, `waypoint` or `stalled` (see ExecuteConfig.turn_to)."""
         self.turn = CommittedTurn(goal_turn)
-        self.every_waypoint = every_waypoint
-        self.waypoints_after_stall = waypoints_after_stall
+        self.turn_to = turn_to
         self.target: Hashable = None
 
     @classmethod
     def of(cls, goal_turn: GoalTurn | None, turn_to: str) -> TargetTurn | None:
-        """The turner `turn_to` asks for (`off`, `goal`, `waypoint`, `stalled`); None when off or the
-        domain's agent does not turn."""
+        """The turner `turn_to` asks for; None when off or the domain's agent does not turn."""
         if goal_turn is None or turn_to == "off":
             return None
-        return cls(
-            goal_turn, every_waypoint=turn_to == "waypoint", waypoints_after_stall=turn_to == "stalled"
-        )
+        return cls(goal_turn, turn_to)
 
     def turns_onto_waypoints(self, stalls: int) -> bool:
         """Whether waypoints, not only the goal, are turned onto, after `stalls` stalls in the episode."""
-        return self.every_waypoint or (self.waypoints_after_stall and stalls > 0)
+        return self.turn_to == "waypoint" or (self.turn_to == "stalled" and stalls > 0)
 
     def adjust(
         self, action: np.ndarray, target: Hashable, images: tuple[np.ndarray, np.ndarray] | None

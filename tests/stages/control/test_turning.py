@@ -187,7 +187,7 @@ def test_turning_onto_waypoints_after_a_stall_waits_for_the_first_stall() -> Non
 def test_a_new_target_begins_a_new_turn() -> None:
     readings = iter(TurnReading(turn, 0.0) for turn in [3.0, -3.1, -3.1])
     turner = TargetTurn(
-        GoalTurn(lambda obs, goal, within: next(readings), lambda a, turn: np.array([turn])), False
+        GoalTurn(lambda obs, goal, within: next(readings), lambda a, turn: np.array([turn])), "goal"
     )
     kept = (
         turner.adjust(np.zeros(1), "first", (OBS, GOAL))[0][0],
