@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 
 import numpy as np
 import torch
@@ -120,13 +120,15 @@ def run_episode(
 
     turner = TargetTurn.of(domain.spec.goal_turn, config.turn_to)
 
-    def turn_images() -> tuple[np.ndarray, np.ndarray] | None:
-        """The observation and the image its agent is turned onto: at the domain's size for the goal, at
-        the plan's for a waypoint; None where the target is not turned onto."""
-        if follower.target == len(plan.nodes) - 1:
-            return episode.observations[-1], images.goal
-        onto_waypoints = turner is not None and turner.turns_onto_waypoints(stalls)
-        return (obs, plan.images[follower.target]) if onto_waypoints else None
+    def turn_target(turner: TargetTurn) -> tuple[Hashable, tuple[np.ndarray, np.ndarray] | None]:
+        """Which target the agent is turned onto, and the observation and that target's image: the goal's
+        at the domain's size on the plan's last edge or at the goal's position, else the waypoint's at the
+        plan's size (None where waypoints are not turned onto)."""
+        seen = episode.observations[-1]
+        if follower.target == len(plan.nodes) - 1 or turner.near_goal(seen, images.goal):
+            return "goal", (seen, images.goal)
+        waypoint = (len(episode.plans), follower.target)
+        return waypoint, (obs, plan.images[follower.target]) if turner.turns_onto_waypoints(stalls) else None
 
     obs = resize(images.start, size)
     plan = replan(obs)
@@ -155,7 +157,7 @@ def run_episode(
         action = follower.act(obs, plan)
         turning = False
         if turner is not None:
-            action, turning = turner.adjust(action, (len(episode.plans), follower.target), turn_images())
+            action, turning = turner.adjust(action, *turn_target(turner))
             episode.turn_steps += turning
         stalled = 0 if follower.target > last_target or turning else stalled + 1
         last_target = follower.target

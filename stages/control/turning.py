@@ -7,12 +7,16 @@ from collections.abc import Hashable
 
 import numpy as np
 
-from stages.domains.base import GoalTurn
+from stages.domains.base import GoalTurn, TurnReading
 
 ENGAGE_CELLS = 2.0
-"""The turn starts once the agent's centre lies within this many of its cells of the goal's ..."""
-RELEASE_CELLS = 3.0
-"""... and, once started, goes on while it lies within this many (a margin against flickering on and off)."""
+"""The turn starts once the agent's centre lies within this many of its cells of the goal's, or within its
+own radius for a longer agent, ..."""
+RELEASE_MARGIN_CELLS = 1.0
+"""... and, once started, goes on while it lies within this many cells more (against flickering on and
+off)."""
+READ_WITHIN_CELLS = 6.0
+"""Turns are read only this near the goal (reading one costs milliseconds)."""
 DONE_RAD = 0.15
 """A turn this small is left to the inverse model."""
 EITHER_WAY_RAD = 0.6
@@ -27,6 +31,16 @@ PAUSE_STEPS = 40
 
 def wrapped(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def engage_reach(reading: TurnReading | None) -> float:
+    """Cells from the goal's position within which a turn starts."""
+    return 0.0 if reading is None else max(ENGAGE_CELLS, reading.radius)
+
+
+def release_reach(reading: TurnReading | None) -> float:
+    """Cells from the goal's position within which a started turn goes on."""
+    return 0.0 if reading is None else engage_reach(reading) + RELEASE_MARGIN_CELLS
 
 
 class CommittedTurn:
@@ -55,8 +69,8 @@ class CommittedTurn:
         if self.paused:
             self.paused -= 1
             return action, False
-        reach = RELEASE_CELLS if self.direction else ENGAGE_CELLS
-        reading = self.goal_turn.measure(observation, goal, reach)
+        reading = self.goal_turn.measure(observation, goal, READ_WITHIN_CELLS)
+        reach = release_reach(reading) if self.direction else engage_reach(reading)
         if reading is None or reading.offset > reach or abs(reading.turn) < DONE_RAD:
             self.reset()
             return action, False
@@ -87,7 +101,8 @@ class CommittedTurn:
 
 class TargetTurn:
     """A committed turn onto the controller's current target image (the goal only, every waypoint, or
-    every waypoint once the episode has stalled), begun anew whenever the target changes."""
+    every waypoint once the episode has stalled), begun anew whenever the target changes. The goal is the
+    target wherever the agent lies at the goal's position, whichever waypoint the plan heads for."""
 
     def __init__(self, goal_turn: GoalTurn, turn_to: str) -> None:
         """`turn_to`: `goal`, `waypoint` or `stalled` (see ExecuteConfig.turn_to)."""
@@ -105,6 +120,11 @@ class TargetTurn:
     def turns_onto_waypoints(self, stalls: int) -> bool:
         """Whether waypoints, not only the goal, are turned onto, after `stalls` stalls in the episode."""
         return self.turn_to == "waypoint" or (self.turn_to == "stalled" and stalls > 0)
+
+    def near_goal(self, observation: np.ndarray, goal: np.ndarray) -> bool:
+        """Whether the agent lies close enough to the goal's position for a turn onto the goal to go on."""
+        reading = self.turn.goal_turn.measure(observation, goal, READ_WITHIN_CELLS)
+        return reading is not None and reading.offset <= release_reach(reading)
 
     def adjust(
         self, action: np.ndarray, target: Hashable, images: tuple[np.ndarray, np.ndarray] | None

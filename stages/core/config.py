@@ -316,8 +316,9 @@ class ExecuteConfig:
     to the waypoint."""
     turn_to: str = "off"
     """Where the domain reads turns from images (insertion): `goal`: once the agent lies at the goal's
-    position, turn it onto the goal's orientation the shorter way, one way kept near a half turn, in place
-    of the inverse model's torques; `waypoint`: the same at every waypoint; `stalled`: at the goal, and at
+    position (within its own radius, for a long agent), whichever waypoint the plan heads for, turn it
+    onto the goal's orientation the shorter way, one way kept near a half turn, in place of the inverse
+    model's torques; `waypoint`: the same at every waypoint; `stalled`: at the goal, and at
     every waypoint once the episode has stalled; `off`."""
 
 

@@ -34,10 +34,11 @@ CPC_VERSION = 3
 INVERSE_VERSION = 1
 CLASSIFIER_VERSION = 1
 VIDEO_VERSION = 1
-EXECUTE_VERSION = 4
-"""4: executions over nodes of hallucinate version 5 (the object decoder's own samples)."""
-EVALUATE_VERSION = 4
-"""4: evaluations over nodes of hallucinate version 5 (the object decoder's own samples)."""
+EXECUTE_VERSION = 5
+"""5: the goal's turn goes on at the goal's position whichever waypoint the plan heads for (4: nodes of
+hallucinate version 5, the object decoder's own samples)."""
+EVALUATE_VERSION = 5
+"""5: as EXECUTE_VERSION 5 (4: nodes of hallucinate version 5, the object decoder's own samples)."""
 
 
 @dataclass(frozen=True)

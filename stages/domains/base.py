@@ -44,6 +44,9 @@ class TurnReading:
     goal's orientation (the shorter way where the agent's symmetries allow several)."""
     offset: float
     """How far the observation's agent lies from the goal's position, in the agent's own cells."""
+    radius: float = 0.0
+    """How far the agent's farthest part lies from its centre, in its cells (a long agent must be turned
+    further from the goal, before its centre can get there)."""
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from stages.domains.base import GoalTurn, TurnReading
-from stages.domains.insertion.scores import TURNS, cell_area_px, single_piece, turn_ious
+from stages.domains.insertion.scores import TURNS, Piece, cell_area_px, single_piece, turn_ious
 
 IOU_SLACK = 0.05
 """Turns whose overlap is within this of the best one are as good (the shape's symmetries); the shortest
@@ -28,12 +28,19 @@ def turn_to_goal(observation: np.ndarray, goal: np.ndarray, within: float = math
     here, there = single_piece(observation), single_piece(goal)
     if here is None or there is None:
         return None
-    offset = math.dist(here.centroid, there.centroid) / math.sqrt(cell_area_px(observation.shape[0]))
+    cell_px = math.sqrt(cell_area_px(observation.shape[0]))
+    offset = math.dist(here.centroid, there.centroid) / cell_px
     if offset > within:
         return None
     ious = turn_ious(here, there)
     candidates = TURNS[ious >= ious.max() - IOU_SLACK]
-    return TurnReading(float(candidates[np.argmin(np.abs(candidates))]), offset)
+    return TurnReading(float(candidates[np.argmin(np.abs(candidates))]), offset, radius(here) / cell_px)
+
+
+def radius(piece: Piece) -> float:
+    """Pixels from the piece's centre to its farthest pixel."""
+    rows, cols = np.nonzero(piece.mask)
+    return float(np.hypot(rows - piece.centroid[0], cols - piece.centroid[1]).max())
 
 
 def with_turn(action: np.ndarray, turn: float, bound: float) -> np.ndarray:

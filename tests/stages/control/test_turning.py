@@ -14,12 +14,14 @@ from stages.control.follower import run_episode
 from stages.control.turning import (
     ENGAGE_CELLS,
     PAUSE_STEPS,
-    RELEASE_CELLS,
+    RELEASE_MARGIN_CELLS,
     WINDOW_STEPS,
     CommittedTurn,
     TargetTurn,
+    wrapped,
 )
 from stages.core.config import ExecuteConfig
+from stages.data.images import resize
 from stages.data.tasks import Task
 from stages.domains import make_domain
 from stages.domains.base import GoalTurn, TurnReading
@@ -83,6 +85,9 @@ def test_small_turns_and_unread_ones_leave_the_action_alone() -> None:
     assert asked(turner, 3) == [None, None, None]
 
 
+RELEASE_CELLS = ENGAGE_CELLS + RELEASE_MARGIN_CELLS
+
+
 def test_a_turn_starts_near_the_goal_and_goes_on_a_little_further_out() -> None:
     turner = turner_reading(
         [1.0, 1.0, 0.9, 0.8, 0.7],
@@ -97,14 +102,21 @@ def test_a_turn_starts_near_the_goal_and_goes_on_a_little_further_out() -> None:
     assert asked(turner, 5) == [None, 1.0, 0.9, None, None]
 
 
+def test_a_long_agent_starts_turning_within_its_own_radius() -> None:
+    radius = ENGAGE_CELLS + 1.5
+    readings = iter(TurnReading(1.0, offset, radius) for offset in (radius + 0.5, radius - 0.5, radius + 0.5))
+    turner = CommittedTurn(GoalTurn(lambda obs, goal, within: next(readings), lambda a, t: np.array([t])))
+    assert asked(turner, 3) == [None, 1.0, 1.0]
+
+
 def test_a_finished_turn_forgets_its_way() -> None:
     turner = turner_reading([-3.0, 0.0, 3.0])
     assert asked(turner, 3) == [-3.0, None, 3.0]
 
 
 class TowardsGoalPlanner:
-    """Plans start -> (with `via_waypoint`, a waypoint showing the goal) -> goal over an empty graph; the
-    observation never links to a waypoint, so the controller's target stays the first one."""
+    """Plans start -> (a `waypoint` image, if given) -> goal over an empty graph; the observation never
+    links to a waypoint, so the controller's target stays the first one."""
 
     size = 0
     graph = Graph(
@@ -114,11 +126,11 @@ class TowardsGoalPlanner:
         np.zeros((0, 0)),
     )
 
-    def __init__(self, via_waypoint: bool) -> None:
-        self.via_waypoint = via_waypoint
+    def __init__(self, waypoint: np.ndarray | None) -> None:
+        self.waypoint = waypoint
 
     def plan(self, start: np.ndarray, goal: np.ndarray, avoid: object = ()) -> VisualPlan:
-        images = [start, goal, goal] if self.via_waypoint else [start, goal]
+        images = [start, goal] if self.waypoint is None else [start, self.waypoint, goal]
         return VisualPlan(np.stack(images), list(range(len(images))), torch.zeros(len(images), 1), 0.0, 1.0)
 
     def embed(self, images: np.ndarray) -> torch.Tensor:
@@ -145,43 +157,66 @@ LONG_L = encode_shape(np.array([[x, 0] for x in range(5)] + [[3, 1], [4, 1]]))
 """A 7-cell shape whose half turn leaves its cells 0.13 m from where they were, on average."""
 GOAL = np.array([0.21, 0.0, 0.3], np.float32)
 """Where the shape turns round in place clear of the wall and the table's edge."""
+TURNED = np.array([0.0, 0.0, 2.9], np.float32)
+AWAY = np.array([0.0, -0.15, 0.0], np.float32)
+FAR_GOAL = np.array([0.21, 0.2, 0.3], np.float32)
+"""Seven cells from GOAL + AWAY: further than a turn onto it reaches."""
 
 
-def turned_at_goal_episode(turn_to: str, via_waypoint: bool = False) -> Episode:
-    """An insertion task that starts at the goal's position turned 2.9 rad from it, under a controller
-    whose inverse model never acts and that replans after 5 steps without progress."""
+def still_episode(
+    turn_to: str, start: np.ndarray, waypoint: np.ndarray | None = None, goal: np.ndarray = GOAL
+) -> Episode:
+    """An insertion task towards `goal` from `start`, under a controller whose inverse model never acts and
+    that replans after 5 steps without progress, over plans through an image of the shape at `waypoint`
+    (a state; none if None)."""
     domain = make_domain("insertion")
-    start = GOAL - np.array([0.0, 0.0, 2.9], np.float32)
-    task = Task("insertion", LONG_L, start, GOAL, max_steps=60)
+    task = Task("insertion", LONG_L, start, goal, max_steps=60)
+    waypoint_image = None
+    if waypoint is not None:
+        domain.reset(LONG_L, waypoint)
+        waypoint_image = resize(domain.render(), 32)
     config = ExecuteConfig(stall_steps=5, densify_after=0, turn_to=turn_to)
-    planner = TowardsGoalPlanner(via_waypoint)
+    planner = TowardsGoalPlanner(waypoint_image)
     episode = run_episode(domain, task, planner, StillInverse(), config, CPU)  # type: ignore[arg-type]
     domain.close()
     return episode
 
 
 def test_the_controller_turns_a_shape_lying_at_the_goal_onto_its_orientation() -> None:
-    episode = turned_at_goal_episode("goal")
+    episode = still_episode("goal", GOAL - TURNED)
     assert episode.success and episode.turn_steps > 10
     assert len(episode.plans) == 1, "steps spent turning are progress, not a stall"
 
 
 def test_without_the_turn_the_still_controller_stays_turned() -> None:
-    episode = turned_at_goal_episode("off")
+    episode = still_episode("off", GOAL - TURNED)
     assert not episode.success and episode.turn_steps == 0
 
 
-def test_turning_onto_waypoints_turns_onto_one_that_shows_the_goal() -> None:
-    assert turned_at_goal_episode("waypoint", via_waypoint=True).success
-    episode = turned_at_goal_episode("goal", via_waypoint=True)
-    assert not episode.success and episode.turn_steps == 0
+def test_at_the_goal_the_goal_is_turned_onto_whichever_waypoint_the_plan_heads_for() -> None:
+    episode = still_episode("goal", GOAL - TURNED, waypoint=GOAL - TURNED + AWAY)
+    assert episode.success and episode.turn_steps > 10
+
+
+def turned_onto(episode: Episode, state: np.ndarray) -> bool:
+    """Whether the episode ends with the shape turned onto `state`'s orientation (within 0.2 rad)."""
+    return abs(wrapped(float(episode.states[-1][2] - state[2]))) < 0.2
+
+
+def test_turning_onto_waypoints_turns_onto_a_waypoint_away_from_the_goal() -> None:
+    start, waypoint = GOAL - TURNED + AWAY, GOAL + AWAY
+    episode = still_episode("waypoint", start, waypoint, FAR_GOAL)
+    assert episode.turn_steps > 10 and turned_onto(episode, waypoint)
+    episode = still_episode("goal", start, waypoint, FAR_GOAL)
+    assert episode.turn_steps == 0 and turned_onto(episode, start)
 
 
 def test_turning_onto_waypoints_after_a_stall_waits_for_the_first_stall() -> None:
-    episode = turned_at_goal_episode("stalled", via_waypoint=True)
-    assert episode.success
-    assert len(episode.plans) == 2, "the still controller stalls once, then turns onto the waypoint"
-    assert episode.turn_steps <= len(episode.actions) - 5
+    start, waypoint = GOAL - TURNED + AWAY, GOAL + AWAY
+    episode = still_episode("stalled", start, waypoint, FAR_GOAL)
+    assert turned_onto(episode, waypoint)
+    assert episode.states[5][2] == pytest.approx(start[2], abs=1e-3), "no turn before the first stall"
+    assert len(episode.plans) >= 2
 
 
 def test_a_new_target_begins_a_new_turn() -> None:
