@@ -68,6 +68,7 @@ EXECUTE_OPTIONS = (
         freeze_steps=0,
         refine_nodes=0,
         refine_draws=0,
+        task_nodes=0,
     ),
     ConfigOption(ExecuteConfig, "densify_factor", 1, strictly=True),
     ConfigOption(ExecuteConfig, "refine_spread", 0),

@@ -23,8 +23,9 @@ from stages.domains import domain_spec
 from stages.domains.base import Domain
 from stages.evaluation.metrics import aggregate
 from stages.nets.load import load_cvae, load_inverse
+from stages.planning.frame_pool import FramePool
 from stages.planning.planner import Planner, make_planner
-from stages.planning.refine import Refiner
+from stages.planning.refine import NodeSource, Refiner
 from stages.planning.task_graph import graph_for_task, hallucination_images
 
 
@@ -35,7 +36,9 @@ def run_tasks(
     if models.inverse is None:
         raise HtmError("executing a plan needs an inverse model; pass --inverse")
     inverse = load_inverse(models.inverse, device)
-    refining_cvae = load_cvae(models.cvae, device) if settings.execute.refine_nodes and models.cvae else None
+    refines = bool(settings.execute.refine_nodes or settings.execute.task_nodes)
+    refining_cvae = load_cvae(models.cvae, device) if refines and models.cvae else None
+    pool: FramePool | None = None
 
     def run_one(domain: Domain, task: Task) -> Episode:
         context_image, start_image, _ = render_task(domain, task)
@@ -44,11 +47,16 @@ def run_tasks(
         planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
         prepare_seconds = time.perf_counter() - started
         densify = denser_planner(store, models, context_image, start_image, settings, device)
-        refiner = None
+        nonlocal pool
+        refiner: NodeSource | None = None
         if refining_cvae is not None:
             assert models.cvae is not None
             condition, _ = hallucination_images(models.cvae, context_image, start_image)
             refiner = Refiner.of(refining_cvae, condition, settings.execute, settings.seed, device)
+        elif refines and models.frames is not None:
+            size = planner.graph.images.shape[1]
+            pool = pool or FramePool.of(models.frames, size, settings.execute.refine_nodes)
+            refiner = pool
         episode = run_episode(domain, task, planner, inverse, settings.execute, device, densify, refiner)
         episode.prepare_seconds, episode.graph_images = prepare_seconds, planner.graph.images
         return episode

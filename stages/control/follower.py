@@ -17,7 +17,7 @@ from stages.domains.base import Domain
 from stages.nets.inverse import InverseModel
 from stages.nets.layers import to_tensor
 from stages.planning.planner import Planner, VisualPlan
-from stages.planning.refine import Refiner
+from stages.planning.refine import NodeSource
 
 
 class Follower:
@@ -101,7 +101,7 @@ def run_episode(
     config: ExecuteConfig,
     device: torch.device,
     densify: Densify | None = None,
-    refiner: Refiner | None = None,
+    refiner: NodeSource | None = None,
 ) -> Episode:
     limits = Limits.of(config, task, domain.spec)
     size = planner.graph.images.shape[1]
@@ -131,6 +131,9 @@ def run_episode(
         return waypoint, (obs, plan.images[follower.target]) if turner.turns_onto_waypoints(stalls) else None
 
     obs = resize(images.start, size)
+    if refiner is not None and config.task_nodes:
+        extra = refiner.nodes_for(obs, goal, planner, config.task_nodes)
+        planner = follower.planner = refined(episode, planner, extra)
     plan = replan(obs)
     stalled, stalls, last_target, frozen = 0, 0, follower.target, 0
     for step in range(limits.max_steps):
@@ -147,7 +150,7 @@ def run_episode(
                     if config.avoid_stalled
                     else []
                 )
-                if refiner is not None:
+                if refiner is not None and config.refine_nodes:
                     extra = refiner.nodes_for(obs, plan.images[follower.target], planner)
                     planner = follower.planner = refined(episode, planner, extra)
                 episode.avoided.extend(n for n in region if n not in set(episode.avoided))

@@ -314,6 +314,10 @@ class ExecuteConfig:
     """0: the refining nodes lie between the two latents. n > 0: draw n images from the CVAE's prior
     instead and keep the refine_nodes that the energy model links most strongly from the observation or
     to the waypoint."""
+    task_nodes: int = 0
+    """Before the first plan, add this many nodes that the energy model links most strongly from the start
+    (half) or to the goal (half): for a domain planned over dataset frames, out of every frame of the
+    dataset; else hallucinated as at a stall (refine_draws). 0: none."""
     turn_to: str = "off"
     """Where the domain reads turns from images (insertion): `goal`: once the agent lies at the goal's
     position (within its own radius, for a long agent), whichever waypoint the plan heads for, turn it

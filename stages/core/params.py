@@ -22,6 +22,7 @@ KEYLESS: dict[str, Any] = {
     "refine_nodes": 0,
     "refine_spread": 0.5,
     "refine_draws": 0,
+    "task_nodes": 0,
     "turn_to": "off",
     "history": 0,
     "reencode": "pixels",

@@ -4,6 +4,7 @@ instead of a denser graph everywhere."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import torch
@@ -13,6 +14,15 @@ from stages.data.images import resize
 from stages.nets.cvae import CVAE
 from stages.nets.layers import to_tensor, to_uint8
 from stages.planning.planner import Planner
+
+
+class NodeSource(Protocol):
+    def nodes_for(
+        self, first: np.ndarray, second: np.ndarray, planner: Planner, count: int = 0
+    ) -> np.ndarray:
+        """uint8 images (at most count, H, W, 3) for the way from `first` to `second` of `planner`
+        (``count`` 0: the source's own number)."""
+        ...
 
 
 @dataclass
@@ -39,29 +49,33 @@ class Refiner:
         generator = torch.Generator(device=device).manual_seed(seed)
         return cls(cvae, context, config.refine_nodes, config.refine_spread, generator, config.refine_draws)
 
-    def nodes_for(self, first: np.ndarray, second: np.ndarray, planner: Planner) -> np.ndarray:
+    def nodes_for(
+        self, first: np.ndarray, second: np.ndarray, planner: Planner, count: int = 0
+    ) -> np.ndarray:
         """uint8 images (at most count, H, W, 3) for the edge from `first` to `second` of `planner`."""
+        count = count or self.count
         if not self.draws:
-            return self.between(first, second)
-        return self.linked_draws(first, second, planner)
+            return self.between(first, second, count)
+        return self.linked_draws(first, second, planner, count)
 
     @torch.no_grad()
-    def linked_draws(self, first: np.ndarray, second: np.ndarray, planner: Planner) -> np.ndarray:
+    def linked_draws(self, first: np.ndarray, second: np.ndarray, planner: Planner, count: int) -> np.ndarray:
         drawn = to_uint8(self.cvae.sample(self.context, self.draws, self.generator).float())
         z, ends = planner.embed(drawn), planner.embed(np.stack([first, second]))
         from_first = planner.model.log_scores(ends[:1], z)[0]
         to_second = planner.model.log_scores(z, ends[1:])[:, 0]
         link = torch.maximum(from_first, to_second)
-        return drawn[torch.argsort(link, descending=True)[: self.count].cpu().numpy()]
+        return drawn[torch.argsort(link, descending=True)[:count].cpu().numpy()]
 
     @torch.no_grad()
-    def between(self, first: np.ndarray, second: np.ndarray) -> np.ndarray:
-        """uint8 images (count, H, W, 3) of states between two uint8 images (H, W, 3)."""
+    def between(self, first: np.ndarray, second: np.ndarray, count: int = 0) -> np.ndarray:
+        """uint8 images (count, H, W, 3; 0: the refiner's own) of states between two uint8 (H, W, 3)."""
+        count = count or self.count
         size = self.context.shape[-1]
         ends = to_tensor(resize(np.stack([first, second]), size), self.context.device)
         mu = self.cvae.latents_of(ends, self.context).float()
-        along = torch.linspace(0.0, 1.0, self.count, device=mu.device)[:, None]
-        noise = torch.randn(self.count, mu.shape[1], generator=self.generator, device=mu.device)
+        along = torch.linspace(0.0, 1.0, count, device=mu.device)[:, None]
+        noise = torch.randn(count, mu.shape[1], generator=self.generator, device=mu.device)
         spread = self.spread * self.cvae.prior_std(self.context).float()
         z = (1 - along) * mu[0] + along * mu[1] + spread * noise
         return to_uint8(self.cvae.decode_latents(z, self.context).float())

@@ -79,6 +79,15 @@ def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Pat
     assert result["start_held"] is False and np.isfinite(result["feasibility"])
     assert Path(result["video"]).stat().st_size > 0
 
+    task_nodes = ("--task-nodes", "6", "--max-steps", "2")
+    widened = htm(
+        "execute", "--task", str(task / "task.json"), "--preset", "tiny", *task_nodes, "--json", store=store
+    )
+    assert widened.returncode == 0, widened.stderr
+    assert json.loads(widened.stdout)["refined_nodes"] == 6, (
+        "six dataset frames joined the graph before it planned"
+    )
+
 
 @pytest.mark.slow
 def test_planning_without_context_or_frames_and_both_sources_are_one_line_errors(
