@@ -213,10 +213,10 @@ class StuckPlanner:
 
 
 class TwoNodesBetween:
-    """Stands in for the refiner: two blank images between any two."""
+    """Stands in for the refiner: two blank images between any two (`count` of them, when asked for)."""
 
-    def nodes_for(self, first: np.ndarray, second: np.ndarray, planner: object) -> np.ndarray:
-        return np.zeros((2, 32, 32, 3), np.uint8)
+    def nodes_for(self, first: np.ndarray, second: np.ndarray, planner: object, count: int = 0) -> np.ndarray:
+        return np.zeros((count or 2, 32, 32, 3), np.uint8)
 
 
 class StuckOnGoalPlanner(StuckPlanner):
@@ -269,10 +269,16 @@ def test_the_second_stall_switches_to_a_denser_graph_once() -> None:
 
 
 def test_each_stall_adds_the_refiners_nodes_and_the_next_plan_is_made_over_them() -> None:
-    episode, _ = stuck_episode(avoid_stalled=True, refiner=TwoNodesBetween(), densify_after=0)
+    episode, _ = stuck_episode(avoid_stalled=True, refiner=TwoNodesBetween(), densify_after=0, refine_nodes=2)
     assert episode.refined_nodes == 6 and episode.summary()["refined_nodes"] == 6
     assert [plan.nodes[0] for plan in episode.plans] == [10, 12, 14, 16]
     assert episode.avoided == [0, 1, 2]
+
+
+def test_task_nodes_join_the_graph_before_the_first_plan_and_stalls_add_none_without_refine_nodes() -> None:
+    episode, _ = stuck_episode(avoid_stalled=True, refiner=TwoNodesBetween(), densify_after=0, task_nodes=3)
+    assert episode.refined_nodes == 3
+    assert [plan.nodes[0] for plan in episode.plans] == [13, 13, 13, 13]
 
 
 def test_densification_is_off_at_zero_stalls() -> None:
