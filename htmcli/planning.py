@@ -69,6 +69,7 @@ EXECUTE_OPTIONS = (
         refine_nodes=0,
         refine_draws=0,
         task_nodes=0,
+        hold_way=None,
     ),
     ConfigOption(ExecuteConfig, "densify_factor", 1, strictly=True),
     ConfigOption(ExecuteConfig, "refine_spread", 0),

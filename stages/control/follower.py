@@ -9,6 +9,7 @@ import numpy as np
 import torch
 
 from stages.control.episode import Episode, Limits, begin_episode, score_outcome
+from stages.control.held_way import HeldWay
 from stages.control.turning import TargetTurn
 from stages.core.config import ExecuteConfig
 from stages.data.images import resize
@@ -34,9 +35,14 @@ class Follower:
         device: torch.device,
         lookahead: int = 0,
         margin: float = 0.0,
+        hold_way: bool = False,
     ):
         self.planner, self.inverse, self.device = planner, inverse, device
         self.lookahead, self.margin = lookahead, margin
+        self.held = HeldWay(inverse.values) if hold_way and inverse.bins else None
+        """With `hold_way`, one way per action component for each waypoint of each plan."""
+        self.plan: VisualPlan | None = None
+        self.plans_followed = 0
         self.size = int(inverse.hparams["image_size"])
         self.context = to_tensor(resize(context, self.size)[None], device)
         self.target = 1
@@ -66,7 +72,12 @@ class Follower:
             self.previous = obs
         batch = to_tensor(resize(np.stack(images), self.size), self.device)
         previous = batch[2:] if self.inverse.history else None
-        return self.inverse(batch[:1], batch[1:2], self.context, previous)[0].cpu().numpy()
+        if self.held is None:
+            return self.inverse(batch[:1], batch[1:2], self.context, previous)[0].cpu().numpy()
+        if plan is not self.plan:
+            self.plan, self.plans_followed = plan, self.plans_followed + 1
+        logits = self.inverse.logits(batch[:1], batch[1:2], self.context, previous)[0]
+        return self.held.act(logits, (self.plans_followed, self.target))
 
 
 def stalled_region(planner: Planner, plan: VisualPlan, follower: Follower, alike: bool) -> list[int]:
@@ -107,7 +118,9 @@ def run_episode(
     size = planner.graph.images.shape[1]
     episode, images = begin_episode(domain, task)
     context, goal = resize(images.context, size), resize(images.goal, size)
-    follower = Follower(planner, inverse, context, device, config.lookahead, config.reach_margin)
+    follower = Follower(
+        planner, inverse, context, device, config.lookahead, config.reach_margin, config.hold_way
+    )
 
     def replan(obs: np.ndarray) -> VisualPlan:
         started = time.perf_counter()

@@ -314,6 +314,11 @@ class ExecuteConfig:
     """0: the refining nodes lie between the two latents. n > 0: draw n images from the CVAE's prior
     instead and keep the refine_nodes that the energy model links most strongly from the observation or
     to the waypoint."""
+    hold_way: bool = False
+    """With an inverse model that classifies each action component into bins (train-inverse
+    --action-bins): at each new waypoint, draw one bin per component from the model's probabilities and,
+    until the waypoint changes, act on the likeliest value on that bin's side of zero, so that two ways
+    about as good are not swapped from step to step."""
     task_nodes: int = 0
     """Before the first plan, add this many nodes that the energy model links most strongly from the start
     (half) or to the goal (half): for a domain planned over dataset frames, out of every frame of the

@@ -23,6 +23,7 @@ KEYLESS: dict[str, Any] = {
     "refine_spread": 0.5,
     "refine_draws": 0,
     "task_nodes": 0,
+    "hold_way": False,
     "turn_to": "off",
     "history": 0,
     "reencode": "pixels",

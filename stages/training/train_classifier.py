@@ -16,6 +16,7 @@ from torch.nn import functional as F
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
+from stages.core import progress
 from stages.core.config import NO_BUDGET, ClassifierConfig, MemoryConfig
 from stages.core.runner import StageOutcome, StageSpec
 from stages.core.specs import classifier_spec
@@ -24,6 +25,7 @@ from stages.data.window import Window
 from stages.nets.connectivity import Connectivity
 from stages.nets.load import load_cvae
 from stages.training import distributed
+from stages.training.classifier_flat import RETRY_SEED_OFFSET, flat_problem
 from stages.training.network_stage import NetworkRecipe, train_network
 
 
@@ -135,4 +137,17 @@ def train_classifier(
     force: bool = False,
     memory: MemoryConfig = NO_BUDGET,
 ) -> StageOutcome:
-    return train_network(classifier_recipe(cvae_info), store, dataset, config, seed, device, force, memory)
+    """The classifier of `seed`; where that one is flat (`flat_problem`), the one of seed
+    seed + RETRY_SEED_OFFSET, trained once more."""
+    recipe = classifier_recipe(cvae_info)
+    outcome = train_network(recipe, store, dataset, config, seed, device, force, memory)
+    problem = flat_problem(config, outcome.info.summary)
+    if problem is None:
+        return outcome
+    retry_seed = seed + RETRY_SEED_OFFSET
+    progress.warn(f"{problem}; training it again with seed {retry_seed}")
+    outcome = train_network(recipe, store, dataset, config, retry_seed, device, force, memory)
+    problem = flat_problem(config, outcome.info.summary)
+    if problem is not None:
+        progress.warn(f"{problem}; train it longer (--epochs) or with another --seed")
+    return outcome

@@ -85,6 +85,37 @@ def test_the_inverse_model_gets_images_at_its_own_resolution() -> None:
     assert action.shape == (2,) and np.all(np.abs(action) <= 0.05)
 
 
+class FlippingBins:
+    """A binned inverse model whose likeliest value swaps between the two ends at every call."""
+
+    bins, history, hparams = 5, 0, {"image_size": 8}
+    values = torch.linspace(-0.05, 0.05, 5)
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def logits(self, *images: torch.Tensor | None) -> torch.Tensor:
+        self.calls += 1
+        ends = [4.0, 0.0, 0.0, 0.0, 3.0] if self.calls % 2 else [3.0, 0.0, 0.0, 0.0, 4.0]
+        return torch.tensor([[ends, ends]])
+
+    def __call__(self, *images: torch.Tensor | None) -> torch.Tensor:
+        return self.values[self.logits().argmax(-1)]
+
+
+def test_holding_a_way_keeps_each_components_side_where_the_likeliest_value_flips() -> None:
+    plan = plan_of(3, threshold=np.log(0.1))
+    obs = np.zeros((8, 8, 3), np.uint8)
+    actions = {}
+    for hold in (False, True):
+        planner = ScriptedPlanner([row([], length=3) for _ in range(6)])
+        follower = Follower(planner, FlippingBins(), obs, CPU, hold_way=hold)  # type: ignore[arg-type]
+        actions[hold] = np.stack([follower.act(obs, plan) for _ in range(6)])
+    assert np.all(actions[False][::2] < 0) and np.all(actions[False][1::2] > 0)
+    held = actions[True]
+    assert np.all(np.abs(held) == 0.05) and (np.all(held > 0) or np.all(held < 0))
+
+
 def settings(**execute: int) -> PlanningSettings:
     return PlanningSettings(
         HallucinateConfig(n_samples=30), GraphConfig(), PlanConfig(), ExecuteConfig(**execute), seed=0

@@ -8,7 +8,10 @@ import torch
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo
 from stages.core.config import ClassifierConfig
+from stages.core.runner import StageOutcome
 from stages.data.datasets import Frames
+from stages.training import train_classifier as train_classifier_module
+from stages.training.classifier_flat import flat_problem
 from stages.training.train_classifier import classifier_pairs, initial_encoder
 
 
@@ -48,3 +51,50 @@ def test_the_encoder_starts_from_a_cvae_only_of_the_same_size_and_widths() -> No
     assert initial_encoder(cvae_with(32, (8, 16, 32)), config) is None
     assert initial_encoder(fitting, dataclasses.replace(config, init_from_cvae=False)) is None
     assert initial_encoder(None, config) is None
+
+
+QUICK = ClassifierConfig(epochs=6, batches_per_epoch=150)
+
+
+def outcome_with(accuracy: float, seed: int) -> StageOutcome:
+    info = ArtifactInfo(
+        Path(f"c{seed}.h5"),
+        "classifier",
+        f"classifier-{seed}",
+        "k",
+        "train-classifier",
+        {},
+        {},
+        "",
+        0.0,
+        "1",
+        summary={"accuracy": accuracy},
+    )
+    return StageOutcome(info, cached=False, resumed=False, seconds=0.0)
+
+
+@pytest.mark.parametrize(
+    ("accuracies", "seeds", "warnings"),
+    [([0.93], [1], 0), ([0.543, 0.928], [1, 1001], 1), ([0.5, 0.55], [1, 1001], 2)],
+)
+def test_a_flat_classifier_is_trained_once_more_under_another_seed(
+    monkeypatch: pytest.MonkeyPatch, accuracies: list[float], seeds: list[int], warnings: int
+) -> None:
+    trained: list[int] = []
+    warned: list[str] = []
+
+    def train_network(recipe, store, dataset, config, seed, *rest):  # noqa: ANN001, ANN202
+        trained.append(seed)
+        return outcome_with(accuracies[len(trained) - 1], seed)
+
+    monkeypatch.setattr(train_classifier_module, "train_network", train_network)
+    monkeypatch.setattr(train_classifier_module.progress, "warn", warned.append)
+    result = train_classifier_module.train_classifier(None, None, None, QUICK, 1, torch.device("cpu"))  # type: ignore[arg-type]
+    assert trained == seeds and len(warned) == warnings
+    assert result.info.id == f"classifier-{seeds[-1]}"
+
+
+def test_a_short_training_is_not_judged() -> None:
+    assert flat_problem(ClassifierConfig(epochs=2, batches_per_epoch=20), {"accuracy": 0.5}) is None
+    assert "no better than chance" in str(flat_problem(QUICK, {"accuracy": 0.5}))
+    assert flat_problem(QUICK, {"accuracy": 0.8}) is None
