@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -133,15 +133,18 @@ def run_episode(
 
     turner = TargetTurn.of(domain.spec.goal_turn, config.turn_to)
 
-    def turn_target(turner: TargetTurn) -> tuple[Hashable, tuple[np.ndarray, np.ndarray] | None]:
-        """Which target the agent is turned onto, and the observation and that target's image: the goal's
-        at the domain's size on the plan's last edge or at the goal's position, else the waypoint's at the
-        plan's size (None where waypoints are not turned onto)."""
+    def turned(turner: TargetTurn, action: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The action with the turn onto the goal (its image at the domain's size) on the plan's last edge
+        or at the goal's position, else onto the waypoint (at the plan's size) where waypoints are turned
+        onto; whether it turns."""
         seen = episode.observations[-1]
-        if follower.target == len(plan.nodes) - 1 or turner.near_goal(seen, images.goal):
-            return "goal", (seen, images.goal)
-        waypoint = (len(episode.plans), follower.target)
-        return waypoint, (obs, plan.images[follower.target]) if turner.turns_onto_waypoints(stalls) else None
+        if follower.target == len(plan.nodes) - 1:
+            return turner.adjust(action, "goal", (seen, images.goal))
+        reading = turner.read(seen, images.goal)
+        if turner.near_goal(reading):
+            return turner.adjust_reading(action, "goal", reading)
+        onto = (obs, plan.images[follower.target]) if turner.turns_onto_waypoints(stalls) else None
+        return turner.adjust(action, (len(episode.plans), follower.target), onto)
 
     obs = resize(images.start, size)
     if refiner is not None and config.task_nodes:
@@ -173,7 +176,7 @@ def run_episode(
         action = follower.act(obs, plan)
         turning = False
         if turner is not None:
-            action, turning = turner.adjust(action, *turn_target(turner))
+            action, turning = turned(turner, action)
             episode.turn_steps += turning
         stalled = 0 if follower.target > last_target or turning else stalled + 1
         last_target = follower.target

@@ -33,6 +33,11 @@ def wrapped(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
+def read_turn(goal_turn: GoalTurn, observation: np.ndarray, goal: np.ndarray) -> TurnReading | None:
+    """The turn onto `goal`, read where the agent lies within READ_WITHIN_CELLS of it."""
+    return goal_turn.measure(observation, goal, READ_WITHIN_CELLS)
+
+
 def engage_reach(reading: TurnReading | None) -> float:
     """Cells from the goal's position within which a turn starts."""
     return 0.0 if reading is None else max(ENGAGE_CELLS, reading.radius)
@@ -66,10 +71,14 @@ class CommittedTurn:
         self, action: np.ndarray, observation: np.ndarray, goal: np.ndarray
     ) -> tuple[np.ndarray, bool]:
         """(the action to take, whether it turns the agent onto the goal's orientation)."""
+        reading = None if self.paused else read_turn(self.goal_turn, observation, goal)
+        return self.adjust_reading(action, reading)
+
+    def adjust_reading(self, action: np.ndarray, reading: TurnReading | None) -> tuple[np.ndarray, bool]:
+        """`adjust` for a turn already read from the two images (unused while paused)."""
         if self.paused:
             self.paused -= 1
             return action, False
-        reading = self.goal_turn.measure(observation, goal, READ_WITHIN_CELLS)
         reach = release_reach(reading) if self.direction else engage_reach(reading)
         if reading is None or reading.offset > reach or abs(reading.turn) < DONE_RAD:
             self.reset()
@@ -121,9 +130,13 @@ class TargetTurn:
         """Whether waypoints, not only the goal, are turned onto, after `stalls` stalls in the episode."""
         return self.turn_to == "waypoint" or (self.turn_to == "stalled" and stalls > 0)
 
-    def near_goal(self, observation: np.ndarray, goal: np.ndarray) -> bool:
-        """Whether the agent lies close enough to the goal's position for a turn onto the goal to go on."""
-        reading = self.turn.goal_turn.measure(observation, goal, READ_WITHIN_CELLS)
+    def read(self, observation: np.ndarray, goal: np.ndarray) -> TurnReading | None:
+        return read_turn(self.turn.goal_turn, observation, goal)
+
+    @staticmethod
+    def near_goal(reading: TurnReading | None) -> bool:
+        """Whether a reading against the goal puts the agent close enough to the goal's position for a
+        turn onto the goal to go on."""
         return reading is not None and reading.offset <= release_reach(reading)
 
     def adjust(
@@ -131,9 +144,20 @@ class TargetTurn:
     ) -> tuple[np.ndarray, bool]:
         """`target`: which target it is (a new one begins a new turn); `images`: the observation and the
         target's image, None where this target is not turned onto."""
-        if target != self.target:
-            self.target = target
-            self.turn.reset()
+        self.begin(target)
         if images is None:
             return action, False
         return self.turn.adjust(action, *images)
+
+    def adjust_reading(
+        self, action: np.ndarray, target: Hashable, reading: TurnReading | None
+    ) -> tuple[np.ndarray, bool]:
+        """`adjust` for a turn onto `target` already read (`read`)."""
+        self.begin(target)
+        return self.turn.adjust_reading(action, reading)
+
+    def begin(self, target: Hashable) -> None:
+        """A new target begins a new turn."""
+        if target != self.target:
+            self.target = target
+            self.turn.reset()

@@ -49,9 +49,7 @@ class FramePool:
     ) -> np.ndarray:
         """uint8 (at most count, H, W, 3): the frames linked most strongly from `first` (half of them) and
         to `second` (the other half; ``count`` 0: the pool's own)."""
-        z, ends = self.embeddings(planner), planner.embed(np.stack([first, second]))
-        from_first = planner.model.log_scores(ends[:1], z)[0]
-        to_second = planner.model.log_scores(z, ends[1:])[:, 0]
+        from_first, to_second = planner.links(self.embeddings(planner), first, second)
         wanted = count or self.count
         from_best = torch.argsort(from_first, descending=True)[: wanted - wanted // 2]
         to_best = torch.argsort(to_second, descending=True)[: wanted // 2]

@@ -77,6 +77,14 @@ class Planner:
         return embed(self.model, images, self.graph.context, self.device)
 
     @torch.no_grad()
+    def links(
+        self, z: torch.Tensor, first: np.ndarray, second: np.ndarray
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """log f(first -> each of z) and log f(each of z -> second), for embeddings z of candidate nodes."""
+        ends = self.embed(np.stack([first, second]))
+        return self.model.log_scores(ends[:1], z)[0], self.model.log_scores(z, ends[1:])[:, 0]
+
+    @torch.no_grad()
     def plan(self, start: np.ndarray, goal: np.ndarray, avoid: Collection[int] = ()) -> VisualPlan:
         """The shortest path from start to goal, never through the graph nodes in `avoid`."""
         extra = self.embed(np.stack([start, goal]))

@@ -61,10 +61,7 @@ class Refiner:
     @torch.no_grad()
     def linked_draws(self, first: np.ndarray, second: np.ndarray, planner: Planner, count: int) -> np.ndarray:
         drawn = to_uint8(self.cvae.sample(self.context, self.draws, self.generator).float())
-        z, ends = planner.embed(drawn), planner.embed(np.stack([first, second]))
-        from_first = planner.model.log_scores(ends[:1], z)[0]
-        to_second = planner.model.log_scores(z, ends[1:])[:, 0]
-        link = torch.maximum(from_first, to_second)
+        link = torch.maximum(*planner.links(planner.embed(drawn), first, second))
         return drawn[torch.argsort(link, descending=True)[:count].cpu().numpy()]
 
     @torch.no_grad()
