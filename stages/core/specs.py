@@ -32,7 +32,8 @@ COLLECT_VERSION = 1
 CVAE_VERSION = 2
 CPC_VERSION = 3
 INVERSE_VERSION = 1
-CLASSIFIER_VERSION = 1
+CLASSIFIER_VERSION = 2
+"""2: a classifier that tells nothing apart is trained once more under another seed (classifier_flat)."""
 VIDEO_VERSION = 1
 EXECUTE_VERSION = 5
 """5: the goal's turn goes on at the goal's position whichever waypoint the plan heads for (4: nodes of
