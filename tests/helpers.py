@@ -69,6 +69,13 @@ def htm_in_process(*args: str, store: Path | None = None) -> subprocess.Complete
     return subprocess.CompletedProcess(argv, returncode, out.getvalue(), err.getvalue())
 
 
+def write_task(out: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    """`htm task ARGS --out OUT` in this process, for tests needing its files; fails unless it exits 0."""
+    result = htm_in_process("task", *args, "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    return result
+
+
 def assert_one_line_error(result: subprocess.CompletedProcess[str], fragment: str) -> None:
     """Exit 1, no traceback, and exactly one `htm: error:` line, which holds `fragment`."""
     assert result.returncode == 1, result.stderr

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from artifacts.owned_lock import HOST_ENV, is_stale, owned_lock, read_owner
-from tests.helpers import htm
+from tests.helpers import htm_in_process
 
 HOLD = """
 import sys, time
@@ -89,4 +89,4 @@ def test_two_hosts_asked_for_the_same_artifact_compute_it_once(tmp_path: Path) -
     results = [json.loads(run.communicate(timeout=300)[0]) for run in runs]
     assert results[0]["id"] == results[1]["id"]
     assert sorted(r["cached"] for r in results) == [False, True]
-    assert htm("verify", store=store).returncode == 0
+    assert htm_in_process("verify", store=store).returncode == 0

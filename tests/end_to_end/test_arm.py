@@ -10,7 +10,15 @@ import numpy as np
 import pytest
 
 from stages.data.tasks import read_tasks
-from tests.helpers import assert_one_line_error, htm, mean_success, per_task_mean, scored_again, stored_tasks
+from tests.helpers import (
+    assert_one_line_error,
+    htm,
+    mean_success,
+    per_task_mean,
+    scored_again,
+    stored_tasks,
+    write_task,
+)
 
 
 @pytest.fixture(scope="module")
@@ -44,8 +52,7 @@ def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Pat
     store, payload = arm_run
     dataset = payload["stages"]["collect"]["id"]
     task = tmp_path / "task"
-    made = htm("task", "--domain", "arm", "--split", "test", "--index", "0", "--out", str(task), "--json")
-    assert made.returncode == 0, made.stderr
+    made = write_task(task, "--domain", "arm", "--split", "test", "--index", "0", "--json")
     spec = json.loads((task / "task.json").read_text())
     assert spec["domain"] == "arm" and spec["context"] == {} and set(spec["start"]) == {"hand_xy", "block_xy"}
     assert json.loads(made.stdout)["start_held"] is False

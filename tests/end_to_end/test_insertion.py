@@ -23,6 +23,7 @@ from tests.helpers import (
     per_task_mean,
     scored_again,
     stored_tasks,
+    write_task,
 )
 
 
@@ -82,8 +83,7 @@ def test_tiny_run_reports_difficulty_and_cell_counts(tiny_run: tuple[Path, dict[
 def test_task_plan_execute(tiny_run: tuple[Path, dict[str, Any]], tmp_path: Path) -> None:
     store, _ = tiny_run
     d = tmp_path / "task"
-    made = htm("task", "--domain", "insertion", "--split", "test", "--index", "1", "--out", str(d), "--json")
-    assert made.returncode == 0, made.stderr
+    made = write_task(d, "--domain", "insertion", "--split", "test", "--index", "1", "--json")
     task = json.loads((d / "task.json").read_text())
     assert task["domain"] == "insertion" and len(task["context"]["cells"]) == 3
     assert len(task["start"]["pose"]) == 3 and len(task["goal"]["pose"]) == 3

@@ -15,7 +15,7 @@ import pytest
 
 from artifacts.store import Store
 from artifacts.verify import artifact_paths, verify_artifact
-from tests.helpers import htm
+from tests.helpers import htm, htm_in_process
 
 KILLS_PER_STAGE = 2
 TRAINING = ["--preset", "tiny", "--seed", "1", "--epochs", "3", "--batches-per-epoch", "8"]
@@ -96,7 +96,7 @@ def test_a_killed_stage_leaves_a_verifiable_store_and_resumes(stage: str, tiny_p
     rerun = htm(*args, "--json", store=store)
     assert rerun.returncode == 0, rerun.stderr
     assert Path(json.loads(rerun.stdout)["artifact"]).exists()
-    assert htm("verify", store=store).returncode == 0
+    assert htm_in_process("verify", store=store).returncode == 0
     assert not list(store.glob("*/*.partial"))
 
 
@@ -121,5 +121,5 @@ def test_a_sweep_killed_halfway_leaves_no_process_behind_and_finishes_when_start
     cells = json.loads(rerun.stdout)["cells"]
     assert set(cells) == {"arm seed 0", "arm seed 1"}
     assert sum(stages["collect"]["cached"] for stages in cells.values()) >= 1
-    assert htm("verify", store=store).returncode == 0
+    assert htm_in_process("verify", store=store).returncode == 0
     assert not list(store.glob("*/*.partial"))

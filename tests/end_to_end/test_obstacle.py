@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from stages.data.tasks import read_tasks
-from tests.helpers import htm, mean_success, scored_again, stored_tasks
+from tests.helpers import htm, mean_success, scored_again, stored_tasks, write_task
 
 
 @pytest.mark.slow
@@ -38,8 +38,7 @@ def test_obstacle_domain_through_the_command_line(tmp_path: Path) -> None:
     assert evaluated["cached"] and evaluated["id"] == payload["id"]
 
     d = tmp_path / "task"
-    made = htm("task", "--domain", "obstacle", "--split", "test", "--index", "4", "--out", str(d), "--json")
-    assert made.returncode == 0, made.stderr
+    made = write_task(d, "--domain", "obstacle", "--split", "test", "--index", "4", "--json")
     task = json.loads(made.stdout)
     assert task["blocked"] is True and task["detour"] == "far_end" and len(task["context"]["joints_xy"]) == 4
     executed = htm("execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import htm
+from tests.helpers import htm, htm_in_process
 
 GRID = ["sweep", "--domains", "wall,arm", "--methods", "htm,inverse", "--seeds", "0", "--preset", "tiny"]
 GRID += ["--tasks", "1", "--json"]
@@ -79,7 +79,7 @@ def test_a_tiny_sweep_gives_the_same_artifacts_on_every_executor(tiny_pipeline, 
     again = htm(*GRID, "--workers", "1", store=store)
     assert artifact_ids(again.stdout) == artifact_ids(first.stdout)
     assert all(o["cached"] for stages in json.loads(again.stdout)["cells"].values() for o in stages.values())
-    assert htm("verify", store=store).returncode == 0
+    assert htm_in_process("verify", store=store).returncode == 0
 
     on_ray = tiny_pipeline.copy_store(tmp_path / "ray").root
     ray, killed = sweep_with_workers_killed(on_ray)
@@ -87,4 +87,4 @@ def test_a_tiny_sweep_gives_the_same_artifacts_on_every_executor(tiny_pipeline, 
     assert ray.returncode == 0, ray.stderr
     assert artifact_ids(ray.stdout) == artifact_ids(first.stdout)
     assert not json.loads(ray.stdout)["cells"]["arm seed 0"]["evaluate"]["cached"]
-    assert htm("verify", store=on_ray).returncode == 0
+    assert htm_in_process("verify", store=on_ray).returncode == 0

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from stages.data.tasks import read_tasks
-from tests.helpers import htm, mean_success, scored_again, stored_tasks
+from tests.helpers import htm, mean_success, scored_again, stored_tasks, write_task
 
 
 @pytest.mark.slow
@@ -40,7 +40,7 @@ def test_tiny_run_then_everything_cached(tmp_path: Path) -> None:
 def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     d = tmp_path / "task"
-    assert htm("task", "--domain", "wall", "--split", "test", "--index", "3", "--out", str(d)).returncode == 0
+    write_task(d, "--domain", "wall", "--split", "test", "--index", "3")
     images = [
         "--context",
         str(d / "context.png"),
@@ -152,7 +152,7 @@ def test_sigkilled_training_resumes_from_its_last_epoch(tiny_pipeline, tmp_path:
 def test_hallucinate_then_build_graph_with_and_without_rejection(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     d = tmp_path / "task"
-    assert htm("task", "--domain", "wall", "--split", "test", "--index", "0", "--out", str(d)).returncode == 0
+    write_task(d, "--domain", "wall", "--split", "test", "--index", "0")
     hallucinated = htm(
         "hallucinate", "--context", str(d / "context.png"), "--preset", "tiny", "--json", store=store
     )

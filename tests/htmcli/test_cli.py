@@ -16,7 +16,7 @@ from typer.main import get_command
 from typer.testing import CliRunner
 
 from htmcli.app import app
-from tests.helpers import assert_one_line_error, htm, htm_in_process
+from tests.helpers import assert_one_line_error, htm, htm_in_process, write_task
 
 STAGE_COMMANDS = [
     "collect",
@@ -108,21 +108,21 @@ def test_unreadable_image_is_one_line(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     bad = tmp_path / "bad.png"
     bad.write_bytes(b"not a png")
-    result = htm("hallucinate", "--context", str(bad), store=store)
+    result = htm_in_process("hallucinate", "--context", str(bad), store=store)
     assert_one_line_error(result, "not a readable image")
 
 
 def test_missing_artifact_reference(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     assert_one_line_error(
-        htm("train-cvae", "--dataset", "dataset-0123456789ab", store=store), "no artifact with id"
+        htm_in_process("train-cvae", "--dataset", "dataset-0123456789ab", store=store), "no artifact with id"
     )
-    assert_one_line_error(htm("show", "missing.h5", store=store), "does not exist")
+    assert_one_line_error(htm_in_process("show", "missing.h5", store=store), "does not exist")
 
 
 def test_wrong_kind_reference(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
-    result = htm("train-cpc", "--dataset", tiny_pipeline.cvae.id, store=store)
+    result = htm_in_process("train-cpc", "--dataset", tiny_pipeline.cvae.id, store=store)
     assert_one_line_error(result, "is a cvae artifact, but a dataset artifact is needed")
 
 
@@ -132,13 +132,13 @@ def test_incompatible_format_version_and_store_untouched(tiny_pipeline, tmp_path
     with h5py.File(path, "a") as f:
         f.attrs["htm_format"] = "9.0"
     before = sorted(p.name for p in store.root.rglob("*.h5"))
-    result = htm("train-cvae", "--dataset", str(path), "--preset", "tiny", store=store.root)
+    result = htm_in_process("train-cvae", "--dataset", str(path), "--preset", "tiny", store=store.root)
     assert_one_line_error(result, "newer than this htm reads")
     assert sorted(p.name for p in store.root.rglob("*.h5")) == before
 
 
 def test_empty_store_says_what_to_create(tmp_path: Path) -> None:
-    assert_one_line_error(htm("train-cvae", store=tmp_path / "empty"), "no dataset artifact")
+    assert_one_line_error(htm_in_process("train-cvae", store=tmp_path / "empty"), "no dataset artifact")
 
 
 def test_bad_task_files(tmp_path: Path, tiny_pipeline) -> None:
@@ -173,7 +173,7 @@ def test_task_command_writes_files(tmp_path: Path) -> None:
         assert (tmp_path / "t" / name).exists()
     image = cv2.imread(str(tmp_path / "t" / "start.png"))
     assert image.shape == (64, 64, 3)
-    assert htm("task", "--index", "0", "--out", str(tmp_path / "u")).returncode == 0
+    write_task(tmp_path / "u", "--index", "0")
     assert (tmp_path / "u" / "task.json").read_text() == (tmp_path / "t" / "task.json").read_text()
 
 
@@ -189,7 +189,7 @@ def test_task_command_writes_a_labelled_stress_task(tmp_path: Path) -> None:
 def test_odd_sized_and_grayscale_images_are_converted_with_a_warning(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     task_dir = tmp_path / "t"
-    assert htm("task", "--index", "1", "--out", str(task_dir)).returncode == 0
+    write_task(task_dir, "--index", "1")
     context = cv2.imread(str(task_dir / "context.png"))
     cv2.imwrite(str(tmp_path / "big.png"), cv2.resize(context, (100, 100)))
     cv2.imwrite(
@@ -216,13 +216,13 @@ def test_odd_sized_and_grayscale_images_are_converted_with_a_warning(tiny_pipeli
 
 def test_ls_and_show_lineage(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
-    listing = json.loads(htm("ls", "--json", store=store).stdout)
+    listing = json.loads(htm_in_process("ls", "--json", store=store).stdout)
     kinds = [row["kind"] for row in listing["artifacts"]]
     assert sorted(kinds) == ["connectivity", "cvae", "dataset", "inverse"]
-    shown = htm("show", tiny_pipeline.connectivity.id, store=store)
+    shown = htm_in_process("show", tiny_pipeline.connectivity.id, store=store)
     assert shown.returncode == 0
     assert tiny_pipeline.dataset.id in shown.stdout and tiny_pipeline.cvae.id in shown.stdout
-    data = json.loads(htm("show", tiny_pipeline.connectivity.id, "--json", store=store).stdout)
+    data = json.loads(htm_in_process("show", tiny_pipeline.connectivity.id, "--json", store=store).stdout)
     assert {(d["depth"], d["id"]) for d in data["lineage"]} >= {
         (1, tiny_pipeline.cvae.id),
         (2, tiny_pipeline.dataset.id),
@@ -256,7 +256,7 @@ def test_images_written_as_png_can_be_read_back(tmp_path: Path) -> None:
     ("option", "value"), [("--plausibility-quantile", "1.5"), ("--plausibility-weight", "-1")]
 )
 def test_bad_plausibility_settings(tmp_path: Path, option: str, value: str) -> None:
-    result = htm("train-cpc", option, value, store=tmp_path / "s")
+    result = htm_in_process("train-cpc", option, value, store=tmp_path / "s")
     assert_one_line_error(result, option)
     assert not (tmp_path / "s").exists()
 
@@ -289,7 +289,7 @@ def test_bad_obstacle_task_files_get_one_line_errors(tmp_path: Path) -> None:
 def test_a_context_unlike_the_training_contexts_is_warned_about(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     task_dir = tmp_path / "t"
-    assert htm("task", "--index", "1", "--out", str(task_dir)).returncode == 0
+    write_task(task_dir, "--index", "1")
     with h5py.File(tiny_pipeline.dataset.path, "r") as f:
         cv2.imwrite(str(tmp_path / "seen.png"), cv2.cvtColor(f["contexts/images"][0], cv2.COLOR_RGB2BGR))
     cv2.imwrite(str(tmp_path / "noise.png"), np.random.default_rng(0).integers(0, 256, (64, 64, 4), np.uint8))

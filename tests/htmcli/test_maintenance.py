@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import flip_byte_in_chunk, htm
+from tests.helpers import flip_byte_in_chunk, htm, htm_in_process
 
 MODELS = {"dataset", "cvae", "connectivity", "inverse"}
 
@@ -40,24 +40,24 @@ def test_gc_after_two_evaluations_keeps_what_the_last_one_needs(tiny_pipeline, t
     assert kept == {i.id for i in tiny_pipeline.__dict__.values() if hasattr(i, "id")} | {last_id}
     assert set(report["removed"]) == before - kept
     assert report["bytes_after"] == store_bytes(store) < report["bytes_before"]
-    assert htm("verify", store=store).returncode == 0
+    assert htm_in_process("verify", store=store).returncode == 0
     again = htm("evaluate", "--preset", "tiny", "--weight", "energy", "--json", "--quiet", store=store)
     assert json.loads(again.stdout)["cached"] is True
 
 
 def test_verify_finds_a_flipped_byte_and_says_which_artifact(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
-    assert htm("verify", store=store).returncode == 0
+    assert htm_in_process("verify", store=store).returncode == 0
     dataset = store / "dataset" / tiny_pipeline.dataset.path.name
     flip_byte_in_chunk(dataset, "observations")
-    result = htm("verify", store=store)
+    result = htm_in_process("verify", store=store)
     assert result.returncode == 1
     assert result.stdout.splitlines() == [
         f"damaged   {dataset.stem}: dataset observations cannot be read back "
         "(Can't synchronously read data (filter returned failure during read))"
     ]
     assert result.stderr.strip().splitlines()[-1].startswith("htm: error: 1 of 4 artifacts are damaged")
-    named = htm("verify", tiny_pipeline.cvae.id, "--json", store=store)
+    named = htm_in_process("verify", tiny_pipeline.cvae.id, "--json", store=store)
     assert named.returncode == 0 and json.loads(named.stdout)["checked"] == 1
 
 
@@ -73,7 +73,7 @@ def test_rm_refuses_an_artifact_in_use_unless_forced_and_verify_lists_the_orphan
     assert forced.returncode == 0
     assert json.loads(forced.stdout)["orphaned"] == [tiny_pipeline.connectivity.id]
     assert not list((store / "cvae").iterdir())
-    result = htm("verify", store=store)
+    result = htm_in_process("verify", store=store)
     assert result.returncode == 0
     assert result.stdout.splitlines() == [
         f"orphaned  {tiny_pipeline.connectivity.id}: cvae {cvae} of its lineage are gone"

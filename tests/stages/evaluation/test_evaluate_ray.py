@@ -10,7 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
-from tests.helpers import htm
+from tests.helpers import htm, htm_in_process
 
 PER_TASK = ("success", "final_distance", "steps")
 
@@ -34,4 +34,4 @@ def test_evaluating_on_ray_gives_the_episodes_of_one_process(tiny_pipeline, tmp_
     assert json.loads(on_ray.stdout)["id"] == json.loads(alone.stdout)["id"]
     ray_results, alone_results = per_task(on_ray.stdout), per_task(alone.stdout)
     assert all(np.array_equal(ray_results[k], alone_results[k]) for k in alone_results), ray_results
-    assert htm("verify", store=tmp_path / "ray").returncode == 0
+    assert htm_in_process("verify", store=tmp_path / "ray").returncode == 0
