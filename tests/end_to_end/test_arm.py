@@ -13,6 +13,7 @@ from stages.data.tasks import read_tasks
 from tests.helpers import (
     assert_one_line_error,
     htm,
+    htm_in_process,
     mean_success,
     per_task_mean,
     scored_again,
@@ -102,12 +103,12 @@ def test_planning_without_context_or_frames_and_both_sources_are_one_line_errors
 ) -> None:
     store, payload = arm_run
     image = str(tmp_path / "x.png")
-    no_source = htm("plan", "--start", image, "--goal", image, store=store)
+    no_source = htm_in_process("plan", "--start", image, "--goal", image, store=store)
     assert_one_line_error(no_source, "--context is needed")
     dataset = payload["stages"]["collect"]["id"]
-    both = htm("build-graph", "--frames", dataset, "--nodes", "nodes-000000000000", store=store)
+    both = htm_in_process("build-graph", "--frames", dataset, "--nodes", "nodes-000000000000", store=store)
     assert_one_line_error(both, "either --nodes or --frames")
-    too_many = htm("build-graph", "--frames", dataset, "--count", "100000", store=store)
+    too_many = htm_in_process("build-graph", "--frames", dataset, "--count", "100000", store=store)
     assert_one_line_error(too_many, "--count must lie between 2 and the dataset's 132 frames")
 
 
@@ -137,4 +138,4 @@ def test_bad_arm_task_files_are_one_line_errors(tmp_path: Path, start: dict, fra
     task = {"domain": "arm", "context": {}, "start": start, "goal": goal}
     path = tmp_path / "task.json"
     path.write_text(json.dumps(task))
-    assert_one_line_error(htm("execute", "--task", str(path), store=tmp_path / "store"), fragment)
+    assert_one_line_error(htm_in_process("execute", "--task", str(path), store=tmp_path / "store"), fragment)

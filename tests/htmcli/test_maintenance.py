@@ -30,9 +30,9 @@ def test_gc_after_two_evaluations_keeps_what_the_last_one_needs(tiny_pipeline, t
     before = kinds_and_ids(store)
     assert {i.split("-")[0] for i in before} >= {"nodes", "graph", "evaluation"}
 
-    dry = htm("gc", "--dry-run", "--json", store=store)
+    dry = htm_in_process("gc", "--dry-run", "--json", store=store)
     assert dry.returncode == 0 and kinds_and_ids(store) == before
-    result = htm("gc", "--json", store=store)
+    result = htm_in_process("gc", "--json", store=store)
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["removed"] == json.loads(dry.stdout)["removed"]
@@ -66,10 +66,10 @@ def test_rm_refuses_an_artifact_in_use_unless_forced_and_verify_lists_the_orphan
 ) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     cvae = tiny_pipeline.cvae.id
-    refused = htm("rm", cvae, store=store)
+    refused = htm_in_process("rm", cvae, store=store)
     assert refused.returncode == 1 and tiny_pipeline.connectivity.id in refused.stderr
     assert (store / "cvae" / f"{cvae}.h5").exists()
-    forced = htm("rm", cvae, "--force", "--json", store=store)
+    forced = htm_in_process("rm", cvae, "--force", "--json", store=store)
     assert forced.returncode == 0
     assert json.loads(forced.stdout)["orphaned"] == [tiny_pipeline.connectivity.id]
     assert not list((store / "cvae").iterdir())
