@@ -52,6 +52,7 @@ PLAN_OPTIONS = (
     *GRAPH_OPTIONS,
     ConfigOption(PlanConfig, "prune"),
     ConfigOption(PlanConfig, "prune_slack", flag="--slack"),
+    ConfigOption(PlanConfig, "edge_power", 1),
 )
 EXECUTE_OPTIONS = (
     *PLAN_OPTIONS,

@@ -269,6 +269,10 @@ class PlanConfig:
     """Drop edges whose normalised score is below the tightest threshold that still joins start and goal."""
     prune_slack: float = 0.5
     """The pruning threshold is this fraction of the tightest connecting threshold (1 = tightest)."""
+    edge_power: float = 1.0
+    """The search adds up edge weights raised to this power: above 1, a long weak edge costs more than the
+    two shorter edges through a node between its ends, so that a plan passes more waypoints, each one
+    step in one direction."""
 
 
 TURN_TARGETS = ("off", "goal", "waypoint", "stalled")

@@ -28,6 +28,7 @@ KEYLESS: dict[str, Any] = {
     "history": 0,
     "reencode": "pixels",
     "freeze_steps": 0,
+    "edge_power": 1.0,
 }
 """Settings left out of cache keys at these values (see `as_params`)."""
 

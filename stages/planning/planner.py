@@ -98,8 +98,9 @@ class Planner:
         if len(usable) < n + 2:
             log_scores = log_scores[np.ix_(usable, usable)]
         m = len(usable)
+        config = self.config
         path = shortest_path(
-            log_scores, m - 2, m - 1, self.weight, self.config.prune, self.config.prune_slack
+            log_scores, m - 2, m - 1, self.weight, config.prune, config.prune_slack, config.edge_power
         )
         nodes = [int(usable[i]) for i in path.nodes]
         all_images = np.concatenate([self.graph.images, start[None], goal[None]])

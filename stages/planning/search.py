@@ -78,10 +78,12 @@ def shortest_path(
     weight: str = "density",
     prune: bool = True,
     slack: float = 0.5,
+    power: float = 1.0,
 ) -> Path:
-    """Dijkstra from start to goal; `prune` keeps only edges with p >= slack x the tightest connecting p."""
+    """Dijkstra from start to goal over edge weights raised to `power`; `prune` keeps only edges with
+    p >= slack x the tightest connecting p."""
     log_p = normalised_log_scores(log_scores)
-    weights = edge_weights(log_scores, weight)
+    weights = edge_weights(log_scores, weight) ** power
     threshold = -np.inf
     if prune:
         threshold = connecting_threshold(log_p, start, goal) + np.log(slack)

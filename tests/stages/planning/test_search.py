@@ -117,3 +117,13 @@ def test_binary_weights_take_the_fewest_edges_above_the_pruning_threshold() -> N
     assert shortest_path(scores, 0, 5, weight="binary", prune=False).nodes == [0, 5]
     weights = edge_weights(scores, "binary")
     assert np.all(np.diag(weights) == np.inf) and np.all(weights[~np.eye(6, dtype=bool)] == 1.0)
+
+
+def test_a_higher_edge_power_passes_a_waypoint_between_the_ends_of_a_long_edge() -> None:
+    scores = chain_scores(3)
+    scores[1, 0] = -5.0  # from the middle node, only forward
+    scores[0, 2] = 4.8  # weaker than the first step, cheaper than both steps at power 1
+    assert shortest_path(scores, 0, 2, prune=False).nodes == [0, 2]
+    through = shortest_path(scores, 0, 2, prune=False, power=3.0)
+    assert through.nodes == [0, 1, 2]
+    assert through.cost == pytest.approx((edge_weights(scores, "density") ** 3)[[0, 1], [1, 2]].sum())
