@@ -44,7 +44,9 @@ def test_tiny_run_skips_the_cvae_and_evaluates_two_tasks(arm_run: tuple[Path, di
         outcomes = scored_again(f, stored_tasks(f))
         assert payload["feasibility"] == pytest.approx(per_task_mean(f, "feasibility", 2), abs=1e-4)
     assert payload["success_rate"] == pytest.approx(mean_success(outcomes), abs=1e-4)
-    again = json.loads(htm("run", "--domain", "arm", "--preset", "tiny", "--json", store=store).stdout)
+    again = json.loads(
+        htm_in_process("run", "--domain", "arm", "--preset", "tiny", "--json", store=store).stdout
+    )
     assert again["cached"] and again["artifact"] == payload["artifact"]
 
 
@@ -65,7 +67,9 @@ def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Pat
     with h5py.File(graph["artifact"], "r") as f:
         assert f["embeddings"].shape[0] == 30
     other = json.loads(
-        htm("build-graph", "--frames", dataset, "--count", "30", "--seed", "2", "--json", store=store).stdout
+        htm_in_process(
+            "build-graph", "--frames", dataset, "--count", "30", "--seed", "2", "--json", store=store
+        ).stdout
     )
     assert other["id"] != graph["id"]
 
@@ -88,7 +92,7 @@ def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Pat
     assert Path(result["video"]).stat().st_size > 0
 
     task_nodes = ("--task-nodes", "6", "--max-steps", "2")
-    widened = htm(
+    widened = htm_in_process(
         "execute", "--task", str(task / "task.json"), "--preset", "tiny", *task_nodes, "--json", store=store
     )
     assert widened.returncode == 0, widened.stderr

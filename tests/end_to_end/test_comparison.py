@@ -53,10 +53,10 @@ def readable_image(path: Path) -> bool:
 @pytest.mark.slow
 def test_five_methods_on_the_same_tasks_with_a_report(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
-    missing = htm("evaluate", "--methods", "htm,sptm", "--preset", "tiny", store=store)
+    missing = htm_in_process("evaluate", "--methods", "htm,sptm", "--preset", "tiny", store=store)
     assert_one_line_error(missing, "train-classifier")
     for stage in ("train-classifier", "train-video"):
-        trained = htm(stage, "--preset", "tiny", "--json", store=store)
+        trained = htm_in_process(stage, "--preset", "tiny", "--json", store=store)
         assert trained.returncode == 0, trained.stderr
 
     report = tmp_path / "report"
@@ -92,9 +92,9 @@ def test_five_methods_on_the_same_tasks_with_a_report(tiny_pipeline, tmp_path: P
     assert set(results["methods"]) == set(METHODS) and results["paper_success"]["htm"] == 0.95
     assert all(f"| {name} |" in (report / "results.md").read_text() for name in METHODS)
 
-    again = json.loads(htm(*args, "--json", store=store).stdout)
+    again = json.loads(htm_in_process(*args, "--json", store=store).stdout)
     assert again["cached"] and again["id"] == payload["id"]
-    default = json.loads(htm("evaluate", "--preset", "tiny", "--json", store=store).stdout)
+    default = json.loads(htm_in_process("evaluate", "--preset", "tiny", "--json", store=store).stdout)
     assert default["id"] != payload["id"] and "htm" in default["methods"] and "success_rate" in default
 
 

@@ -92,7 +92,7 @@ def test_task_plan_execute(tiny_run: tuple[Path, dict[str, Any]], tmp_path: Path
     assert context.shape == (64, 64, 3)
     assert blue_mask(context[..., ::-1]).sum() == pytest.approx(3 * cell_area_px(64), rel=0.25)
     images = [f"--{role}={d / role}.png" for role in ("context", "start", "goal")]
-    planned = htm("plan", *images, "--preset", "tiny", "--json", store=store)
+    planned = htm_in_process("plan", *images, "--preset", "tiny", "--json", store=store)
     assert planned.returncode == 0, planned.stderr
     assert Path(json.loads(planned.stdout)["strip"]).exists()
     executed = htm("execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from stages.data.tasks import read_tasks
-from tests.helpers import htm, mean_success, scored_again, stored_tasks, write_task
+from tests.helpers import htm, htm_in_process, mean_success, scored_again, stored_tasks, write_task
 
 
 @pytest.mark.slow
@@ -29,11 +29,11 @@ def test_obstacle_domain_through_the_command_line(tmp_path: Path) -> None:
     assert payload["success_rate_tight"] == pytest.approx(mean_success(outcomes, tight=True), abs=1e-4)
     assert payload["final_distance"] == pytest.approx(np.mean([o.final_distance for o in outcomes]), abs=1e-4)
     collected = json.loads(
-        htm("collect", "--domain", "obstacle", "--preset", "tiny", "--json", store=store).stdout
+        htm_in_process("collect", "--domain", "obstacle", "--preset", "tiny", "--json", store=store).stdout
     )
     assert collected["cached"] and collected["id"] == payload["stages"]["collect"]["id"]
     evaluated = json.loads(
-        htm("evaluate", "--domain", "obstacle", "--preset", "tiny", "--json", store=store).stdout
+        htm_in_process("evaluate", "--domain", "obstacle", "--preset", "tiny", "--json", store=store).stdout
     )
     assert evaluated["cached"] and evaluated["id"] == payload["id"]
 

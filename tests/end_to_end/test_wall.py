@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from stages.data.tasks import read_tasks
-from tests.helpers import htm, mean_success, scored_again, stored_tasks, write_task
+from tests.helpers import htm, htm_in_process, mean_success, scored_again, stored_tasks, write_task
 
 
 @pytest.mark.slow
@@ -31,7 +31,9 @@ def test_tiny_run_then_everything_cached(tmp_path: Path) -> None:
         outcomes = scored_again(f, stored_tasks(f))
     assert payload["success_rate"] == pytest.approx(mean_success(outcomes), abs=1e-4)
     assert payload["final_distance"] == pytest.approx(np.mean([o.final_distance for o in outcomes]), abs=1e-4)
-    second = json.loads(htm("run", "--domain", "wall", "--preset", "tiny", "--json", store=store).stdout)
+    second = json.loads(
+        htm_in_process("run", "--domain", "wall", "--preset", "tiny", "--json", store=store).stdout
+    )
     assert second["cached"] and all(stage["cached"] for stage in second["stages"].values())
     assert second["artifact"] == payload["artifact"]
 
@@ -71,7 +73,7 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
     assert plan_map is not None and plan_map.shape == (256, 256, 3)
 
     replanned = json.loads(
-        htm(
+        htm_in_process(
             "plan", *images[:4], "--goal", str(d / "start.png"), "--preset", "tiny", "--json", store=store
         ).stdout
     )
@@ -160,7 +162,9 @@ def test_hallucinate_then_build_graph_with_and_without_rejection(tiny_pipeline, 
     nodes = json.loads(hallucinated.stdout)
     assert cv2.imread(nodes["sheet"]) is not None and nodes["n_samples"] == 40
     built = json.loads(
-        htm("build-graph", "--nodes", nodes["id"], "--preset", "tiny", "--json", store=store).stdout
+        htm_in_process(
+            "build-graph", "--nodes", nodes["id"], "--preset", "tiny", "--json", store=store
+        ).stdout
     )
     assert built["nodes"] + built["rejected"] == 40
     if built["rejected"]:
@@ -168,7 +172,7 @@ def test_hallucinate_then_build_graph_with_and_without_rejection(tiny_pipeline, 
         assert sheet is not None and sheet.shape[0] == 64 * -(-built["rejected"] // 20)
     else:
         assert built["rejected_sheet"] is None
-    kept_all = htm(
+    kept_all = htm_in_process(
         "build-graph", "--nodes", nodes["id"], "--keep-implausible", "--preset", "tiny", "--json", store=store
     )
     everything = json.loads(kept_all.stdout)

@@ -80,7 +80,7 @@ def test_each_stage_command_says_what_it_writes_and_takes_the_shared_options(nam
 
 
 def test_unknown_option_is_a_usage_error() -> None:
-    result = htm("collect", "--no-such-option")
+    result = htm_in_process("collect", "--no-such-option")
     assert result.returncode == 2
 
 
@@ -92,7 +92,7 @@ def test_collect_json_and_pipeline_friendly_stdout(tmp_path: Path) -> None:
     assert {"artifact", "id", "kind", "cached", "resumed", "seconds"} <= set(payload)
     assert payload["kind"] == "dataset" and not payload["cached"]
     assert Path(payload["artifact"]).is_absolute() and Path(payload["artifact"]).exists()
-    again = htm(*args, store=tmp_path)
+    again = htm_in_process(*args, store=tmp_path)
     assert again.returncode == 0
     assert again.stdout.strip().splitlines()[-1] == payload["artifact"]
     assert "cached" in again.stderr
@@ -100,7 +100,9 @@ def test_collect_json_and_pipeline_friendly_stdout(tmp_path: Path) -> None:
 
 def test_missing_image_is_one_line(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
-    result = htm("plan", "--context", "nope.png", "--start", "nope.png", "--goal", "nope.png", store=store)
+    result = htm_in_process(
+        "plan", "--context", "nope.png", "--start", "nope.png", "--goal", "nope.png", store=store
+    )
     assert_one_line_error(result, "does not exist")
 
 
@@ -178,12 +180,16 @@ def test_task_command_writes_files(tmp_path: Path) -> None:
 
 
 def test_task_command_writes_a_labelled_stress_task(tmp_path: Path) -> None:
-    result = htm("task", "--split", "stress", "--index", "4", "--out", str(tmp_path / "s"), "--json")
+    result = htm_in_process(
+        "task", "--split", "stress", "--index", "4", "--out", str(tmp_path / "s"), "--json"
+    )
     assert result.returncode == 0, result.stderr
     payload = json.loads(result.stdout)
     assert payload["stratum"] == "in_gap"
     assert json.loads((tmp_path / "s" / "task.json").read_text())["stratum"] == "in_gap"
-    assert_one_line_error(htm("task", "--split", "hard", "--out", str(tmp_path / "h")), "unknown split")
+    assert_one_line_error(
+        htm_in_process("task", "--split", "hard", "--out", str(tmp_path / "h")), "unknown split"
+    )
 
 
 def test_odd_sized_and_grayscale_images_are_converted_with_a_warning(tiny_pipeline, tmp_path: Path) -> None:

@@ -24,7 +24,9 @@ def store_bytes(store: Path) -> int:
 def test_gc_after_two_evaluations_keeps_what_the_last_one_needs(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     first = htm("evaluate", "--preset", "tiny", "--json", "--quiet", store=store)
-    last = htm("evaluate", "--preset", "tiny", "--weight", "energy", "--json", "--quiet", store=store)
+    last = htm_in_process(
+        "evaluate", "--preset", "tiny", "--weight", "energy", "--json", "--quiet", store=store
+    )
     assert first.returncode == 0 and last.returncode == 0, first.stderr + last.stderr
     last_id = json.loads(last.stdout)["id"]
     before = kinds_and_ids(store)
@@ -41,7 +43,9 @@ def test_gc_after_two_evaluations_keeps_what_the_last_one_needs(tiny_pipeline, t
     assert set(report["removed"]) == before - kept
     assert report["bytes_after"] == store_bytes(store) < report["bytes_before"]
     assert htm_in_process("verify", store=store).returncode == 0
-    again = htm("evaluate", "--preset", "tiny", "--weight", "energy", "--json", "--quiet", store=store)
+    again = htm_in_process(
+        "evaluate", "--preset", "tiny", "--weight", "energy", "--json", "--quiet", store=store
+    )
     assert json.loads(again.stdout)["cached"] is True
 
 
