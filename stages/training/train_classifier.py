@@ -145,7 +145,12 @@ def train_classifier(
     if problem is None:
         return outcome
     retry_seed = seed + RETRY_SEED_OFFSET
-    progress.warn(f"{problem}; training it again with seed {retry_seed}")
+    if outcome.cached:
+        progress.log(
+            f"train-classifier: seed {seed}'s classifier is flat; the one of seed {retry_seed} stands for it"
+        )
+    else:
+        progress.warn(f"{problem}; training it again with seed {retry_seed}")
     outcome = train_network(recipe, store, dataset, config, retry_seed, device, force, memory)
     problem = flat_problem(config, outcome.info.summary)
     if problem is not None:

@@ -56,7 +56,7 @@ def test_the_encoder_starts_from_a_cvae_only_of_the_same_size_and_widths() -> No
 QUICK = ClassifierConfig(epochs=6, batches_per_epoch=150)
 
 
-def outcome_with(accuracy: float, seed: int) -> StageOutcome:
+def outcome_with(accuracy: float, seed: int, cached: bool = False) -> StageOutcome:
     info = ArtifactInfo(
         Path(f"c{seed}.h5"),
         "classifier",
@@ -70,7 +70,7 @@ def outcome_with(accuracy: float, seed: int) -> StageOutcome:
         "1",
         summary={"accuracy": accuracy},
     )
-    return StageOutcome(info, cached=False, resumed=False, seconds=0.0)
+    return StageOutcome(info, cached=cached, resumed=False, seconds=0.0)
 
 
 @pytest.mark.parametrize(
@@ -98,3 +98,17 @@ def test_a_short_training_is_not_judged() -> None:
     assert flat_problem(ClassifierConfig(epochs=2, batches_per_epoch=20), {"accuracy": 0.5}) is None
     assert "no better than chance" in str(flat_problem(QUICK, {"accuracy": 0.5}))
     assert flat_problem(QUICK, {"accuracy": 0.8}) is None
+
+
+def test_a_cached_flat_classifier_hands_over_to_its_retry_without_a_warning(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    warned: list[str] = []
+    logged: list[str] = []
+    outcomes = {1: outcome_with(0.543, 1, cached=True), 1001: outcome_with(0.928, 1001, cached=True)}
+    monkeypatch.setattr(train_classifier_module, "train_network", lambda *args: outcomes[args[4]])
+    monkeypatch.setattr(train_classifier_module.progress, "warn", warned.append)
+    monkeypatch.setattr(train_classifier_module.progress, "log", logged.append)
+    result = train_classifier_module.train_classifier(None, None, None, QUICK, 1, torch.device("cpu"))  # type: ignore[arg-type]
+    assert result.info.id == "classifier-1001" and not warned
+    assert logged == ["train-classifier: seed 1's classifier is flat; the one of seed 1001 stands for it"]
