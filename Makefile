@@ -5,7 +5,9 @@ TORCH ?= torch==2.13.0
 # Sawyer scene files for the arm domain, read from the installed package (its code is never imported).
 METAWORLD ?= metaworld==3.1.1
 STORE ?= htm-store
-# Test processes of `make test` (pytest-xdist); the suite's tests are independent of one another.
+# Test processes of `make test` (pytest-xdist); the suite's tests are independent of one another. An idle
+# process takes queued tests from a busy one (`--dist worksteal`), so the slow tests, sorted first, do not
+# all land in one process's share.
 TEST_WORKERS ?= 2
 # The exact versions the documented figures were measured with (shipped in the package for `htm doctor`).
 CONSTRAINTS := htmcli/constraints.txt
@@ -30,7 +32,7 @@ lint: install
 	for script in benchmarks/*.sh tools/*.sh; do bash -n "$$script" || exit 1; done
 
 test: lint
-	$(PY) -m pytest -n $(TEST_WORKERS)
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist worksteal
 
 test-benchmarks: install
 	$(PY) -m pytest -m benchmark_script
