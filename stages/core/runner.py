@@ -27,6 +27,9 @@ class Work:
 
     work_dir: Path
     resumed: bool = False
+    earlier_seconds: float = 0.0
+    """Seconds that interrupted runs of the stage spent on the partial work this one continued; the
+    artifact's `seconds` counts them."""
     summary: dict[str, Any] = field(default_factory=dict)
 
 
@@ -90,7 +93,7 @@ def run_stage(
                 "params": canonical_json(spec.params),
                 "inputs": canonical_json(_inputs_attr(spec)),
                 "domain": spec.domain,
-                "seconds": time.perf_counter() - started,
+                "seconds": work.earlier_seconds + time.perf_counter() - started,
                 "summary": canonical_json(work.summary),
             }
             with store.writer(spec.kind, key, attrs) as f:

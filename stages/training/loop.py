@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +27,8 @@ class TrainResult:
     resumed_from_epoch: int = 0
     """0 when training started afresh."""
     epoch_losses: list[float] = field(default_factory=list)
+    earlier_seconds: float = 0.0
+    """Seconds the interrupted runs it continued from had trained, up to the checkpoint."""
 
 
 def choose_device(name: str) -> torch.device:
@@ -79,6 +82,7 @@ def train(
     work_dir.mkdir(parents=True, exist_ok=True)
     checkpoint = work_dir / CHECKPOINT
     start_epoch = 0
+    started = time.perf_counter()
     if checkpoint.exists():
         state = torch.load(checkpoint, weights_only=True)
         model.load_state_dict(state["model"])
@@ -88,6 +92,7 @@ def train(
         start_epoch = state["epoch"]
         result.epoch_losses = list(state["losses"])
         result.resumed_from_epoch = start_epoch
+        result.earlier_seconds = float(state.get("seconds", 0.0))
         progress.log(f"{label}: resumed from epoch {start_epoch} of {epochs}")
     total = epochs * batches_per_epoch
     parallel = distributed.parallel_step(model, step)
@@ -118,6 +123,7 @@ def train(
                     "numpy_rng": rng.bit_generator.state,
                     "torch_rng": torch.get_rng_state(),
                     "losses": result.epoch_losses,
+                    "seconds": result.earlier_seconds + time.perf_counter() - started,
                 },
             )
     if before_update is not None:
@@ -165,6 +171,7 @@ def train_stage(
         before_update=before_update,
     )
     work.resumed = result.resumed_from_epoch > 0
+    work.earlier_seconds = result.earlier_seconds
     return result
 
 

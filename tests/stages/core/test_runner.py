@@ -114,3 +114,13 @@ def test_a_full_disk_outside_a_stage_is_one_clear_line() -> None:
 
     line = unexpected_error_line(OSError(errno.ENOSPC, "No space left on device", "/x/plan.png"))
     assert line == "the disk is full writing /x/plan.png; free space and run the command again"
+
+
+def test_an_artifacts_seconds_count_the_interrupted_runs_it_continued(store: Store) -> None:
+    def resumed(work: Work):  # noqa: ANN202
+        work.resumed, work.earlier_seconds = True, 500.0
+        return lambda f: f.create_dataset("x", data=np.arange(4))
+
+    outcome = run_stage(store, spec(a=3), resumed)
+    assert 500.0 <= outcome.info.seconds < 510.0
+    assert outcome.seconds < 10.0 and outcome.resumed

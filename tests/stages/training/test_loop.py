@@ -42,10 +42,13 @@ def test_training_reduces_the_loss(tmp_path: Path) -> None:
 
 def test_resumed_training_equals_uninterrupted_training(tmp_path: Path) -> None:
     straight, _ = run(tmp_path / "a", 4)
-    run(tmp_path / "b", 2)
+    _, first = run(tmp_path / "b", 2)
+    first_seconds = torch.load(tmp_path / "b" / CHECKPOINT, weights_only=True)["seconds"]
     resumed, result = run(tmp_path / "b", 4)
+    assert first.earlier_seconds == 0.0
     assert result.resumed_from_epoch == 2
     assert len(result.epoch_losses) == 4
+    assert result.earlier_seconds == first_seconds > 0
     for a, b in zip(straight.state_dict().values(), resumed.state_dict().values(), strict=True):
         assert torch.equal(a, b)
 
