@@ -10,17 +10,22 @@ to run). With `--refine-nodes K` it also times
 what an episode's stall adds with `--refine-nodes K`: K nodes hallucinated for start -> goal, added to
 the graph, and the plan over the grown graph, as a ratio to the new-context plan (`--refine-draws N`: the
 K of N prior draws that the energy model links most strongly to start or goal). `--reencode pixels latents`
-times both ways of judging the oversampled set in alternating rounds and prints their ratio.
+times both ways of judging the oversampled set in alternating rounds and prints their ratio;
+`--decode-chunk 64 256` does the same for the number of images decoded per pass (every combination of the
+two options is a row).
 
     python benchmarks/plan_latency.py [--store DIR] [--cvae ID] [--connectivity ID] [--samples 300 1000]
         [--repeats 5] [--domain wall] [--refine-nodes 30] [--refine-draws 500] [--reencode pixels latents]
+        [--decode-chunk 64 256]
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TypeVar
 
@@ -41,6 +46,7 @@ from stages.core.presets import preset_config
 from stages.data.images import resize
 from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
+from stages.nets import cvae as cvae_module
 from stages.nets.connectivity import Connectivity
 from stages.nets.cvae import CVAE
 from stages.nets.layers import to_tensor, to_uint8
@@ -52,6 +58,8 @@ from stages.planning.refine import Refiner
 
 CPU = torch.device("cpu")
 T = TypeVar("T")
+Variant = tuple[str, int]
+"""How oversampling judges the samples, and how many images are decoded per pass."""
 
 
 def networks(
@@ -86,17 +94,33 @@ def new_context_plan(
     n: int,
     precision: str,
     reencode: str = "pixels",
+    chunk: int = cvae_module.DECODE_CHUNK,
 ) -> tuple[dict[str, float], Planner]:
-    """The four parts' seconds for a plan in a new context, and the planner over the graph it built."""
+    """The four parts' seconds for a plan in a new context, and the planner over the graph it built, with
+    `chunk` images decoded per pass."""
     t: dict[str, float] = {}
     config = preset_config(HallucinateConfig, "quick", n_samples=n, precision=precision, reencode=reencode)
-    samples, t["hallucinate"] = timed(lambda: to_uint8(draw_nodes(cvae, to_tensor(context[None]), config, 0)))
+    with decoding_in_chunks_of(chunk):
+        samples, t["hallucinate"] = timed(
+            lambda: to_uint8(draw_nodes(cvae, to_tensor(context[None]), config, 0))
+        )
     (z, nodes), t["embed"] = timed(lambda: plausible_embeddings(cpc, samples, context))
     scores, t["score"] = timed(lambda: cpc.log_scores(z, z).numpy())
     graph = Graph(samples[nodes.numpy()], context, z, scores)
     planner = Planner(graph, cpc, "density", PlanConfig(), CPU)
     _, t["search"] = timed(lambda: planner.plan(start, goal))
     return t, planner
+
+
+@contextmanager
+def decoding_in_chunks_of(chunk: int) -> Iterator[None]:
+    """The CVAE decodes `chunk` images per pass inside the block, its own number again after it."""
+    own = cvae_module.DECODE_CHUNK
+    cvae_module.DECODE_CHUNK = chunk
+    try:
+        yield
+    finally:
+        cvae_module.DECODE_CHUNK = own
 
 
 def plausible_embeddings(
@@ -123,37 +147,46 @@ def latency_rows(
     n: int,
     repeats: int,
     precision: str,
-    reencodings: tuple[str, ...] = ("pixels",),
+    variants: tuple[Variant, ...] = (("pixels", cvae_module.DECODE_CHUNK),),
     refine_nodes: int = 0,
     refine_draws: int = 0,
 ) -> list[str]:
-    """One line of the table per way of judging samples: the median of each part after a warm-up, in ms.
-    With several, their rounds alternate, so that a slower spell of the machine falls on all of them."""
+    """One line of the table per variant (way of judging samples, images per decoding pass): the median of
+    each part after a warm-up, in ms. With several, their rounds alternate, so that a slower spell of the
+    machine falls on all of them."""
     context, start, goal = images
 
-    def plan(reencode: str) -> tuple[dict[str, float], Planner]:
-        return new_context_plan(cvae, cpc, context, start, goal, n, precision, reencode)
+    def plan(variant: Variant) -> tuple[dict[str, float], Planner]:
+        return new_context_plan(cvae, cpc, context, start, goal, n, precision, *variant)
 
-    for reencode in reencodings:
-        plan(reencode)  # warm-up
-    runs: dict[str, list[tuple[dict[str, float], Planner]]] = {r: [] for r in reencodings}
+    for variant in variants:
+        plan(variant)  # warm-up
+    runs: dict[Variant, list[tuple[dict[str, float], Planner]]] = {v: [] for v in variants}
     for _ in range(repeats):
-        for reencode in reencodings:
-            runs[reencode].append(plan(reencode))
-    lines = [row_line(runs[r], n, r, start, goal, repeats) for r in reencodings]
+        for variant in variants:
+            runs[variant].append(plan(variant))
+    lines = [row_line(runs[v], n, v, start, goal, repeats) for v in variants]
     if refine_nodes:
-        planner, total = runs[reencodings[0]][-1][1], median_total(runs[reencodings[0]])
+        planner, total = runs[variants[0]][-1][1], median_total(runs[variants[0]])
         config = ExecuteConfig(refine_nodes=refine_nodes, refine_draws=refine_draws)
         refiner = Refiner.of(cvae, context, config, 0, CPU)
-        refine = float(np.median([refinement_seconds(planner, refiner, start, goal) for _ in range(repeats)]))
+        with decoding_in_chunks_of(variants[0][1]):
+            refine = float(
+                np.median([refinement_seconds(planner, refiner, start, goal) for _ in range(repeats)])
+            )
         lines[0] += f" {refine * 1e3:>11.1f} {refine / total:>11.3f}"
-    if len(reencodings) > 1:
-        first = median_total(runs[reencodings[0]])
+    if len(variants) > 1:
+        first = median_total(runs[variants[0]])
         lines += [
-            f"new-context plan, {r} / {reencodings[0]}: {median_total(runs[r]) / first:.3f}"
-            for r in reencodings[1:]
+            f"new-context plan, {label(v)} / {label(variants[0])}: {median_total(runs[v]) / first:.3f}"
+            for v in variants[1:]
         ]
     return lines
+
+
+def label(variant: Variant) -> str:
+    reencode, chunk = variant
+    return f"{reencode}, chunks of {chunk}"
 
 
 def median_total(runs: list[tuple[dict[str, float], Planner]]) -> float:
@@ -164,7 +197,7 @@ def median_total(runs: list[tuple[dict[str, float], Planner]]) -> float:
 def row_line(
     runs: list[tuple[dict[str, float], Planner]],
     n: int,
-    reencode: str,
+    variant: Variant,
     start: np.ndarray,
     goal: np.ndarray,
     repeats: int,
@@ -174,7 +207,8 @@ def row_line(
     known = float(np.median([timed(lambda: planner.plan(start, goal))[1] for _ in range(repeats)]))
     total = median_total(runs)
     row = [*(median[k] * 1e3 for k in ("hallucinate", "embed", "score", "search")), total * 1e3, known * 1e3]
-    cells = f"{n:>11} {reencode:>11} {planner.size:>11} " + " ".join(f"{v:>11.1f}" for v in row)
+    reencode, chunk = variant
+    cells = f"{n:>11} {reencode:>11} {chunk:>11} {planner.size:>11} " + " ".join(f"{v:>11.1f}" for v in row)
     return cells + f" {total / known:>11.1f}"
 
 
@@ -204,6 +238,13 @@ def main(argv: list[str] | None = None) -> int:
         default=["pixels"],
         help="How oversampling judges samples; several are timed in alternating rounds, with their ratio.",
     )
+    parser.add_argument(
+        "--decode-chunk",
+        type=int,
+        nargs="+",
+        default=[cvae_module.DECODE_CHUNK],
+        help="Images decoded per pass; several are timed in alternating rounds, with their ratio.",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     precision = resolve(args.precision, "cpu")
@@ -214,6 +255,7 @@ def main(argv: list[str] | None = None) -> int:
     columns = (
         "samples",
         "reencode",
+        "chunk",
         "nodes",
         "hallucinate",
         "embed",
@@ -225,10 +267,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     refine_columns = ("refine", "refine/new") if args.refine_nodes else ()
     print(" ".join(f"{c:>11}" for c in (*columns, *refine_columns)))
-    reencodings = tuple(args.reencode)
+    variants = tuple(itertools.product(args.reencode, args.decode_chunk))
     for n in args.samples:
         rows = latency_rows(
-            cvae, cpc, images, n, args.repeats, precision, reencodings, args.refine_nodes, args.refine_draws
+            cvae, cpc, images, n, args.repeats, precision, variants, args.refine_nodes, args.refine_draws
         )
         print("\n".join(rows))
     print("times in ms (median after a warm-up); ratio = new-context plan / known-context plan")

@@ -26,6 +26,7 @@ from stages.core.specs import Models, PlanningSettings
 from stages.data.tasks import held_out_tasks
 from stages.evaluation.evaluate import evaluate
 from stages.evaluation.pipeline import Pipeline, run_pipeline
+from stages.nets.cvae import DECODE_CHUNK
 
 REPO = Path(__file__).resolve().parents[1]
 CPU = torch.device("cpu")
@@ -93,8 +94,8 @@ def test_plan_latency_prints_one_row_of_finite_times(wall_store: Store, capsys) 
     plan_latency = script("benchmarks", "plan_latency")
     assert plan_latency.main(["--store", str(wall_store.root), "--samples", "16", "--repeats", "1"]) == 0
     rows = latency_rows(capsys.readouterr().out)
-    assert len(rows) == 1 and len(rows[0]) == 10 and rows[0][1] == "pixels"
-    samples, nodes, *times, ratio = (float(v) for i, v in enumerate(rows[0]) if i != 1)
+    assert len(rows) == 1 and len(rows[0]) == 11 and rows[0][1:3] == ["pixels", str(DECODE_CHUNK)]
+    samples, nodes, *times, ratio = (float(v) for i, v in enumerate(rows[0]) if i not in (1, 2))
     assert 0 < nodes <= samples == 16
     assert all(math.isfinite(t) and t >= 0 for t in times) and ratio > 0
     hallucinate, embed, score, search, new_context, known = times
@@ -108,8 +109,22 @@ def test_plan_latency_times_both_judgements_of_the_samples_and_their_ratio(wall_
     out = capsys.readouterr().out
     rows = latency_rows(out)
     assert [row[1] for row in rows] == ["pixels", "latents"]
-    ratio = float(out.split("new-context plan, latents / pixels: ")[1].split()[0])
+    chunks = f"chunks of {DECODE_CHUNK}"
+    ratio = float(out.split(f"new-context plan, latents, {chunks} / pixels, {chunks}: ")[1].split()[0])
     assert ratio > 0 and math.isfinite(ratio)
+
+
+def test_plan_latency_times_decoding_chunk_sizes_in_alternating_rounds(wall_store: Store, capsys) -> None:
+    plan_latency = script("benchmarks", "plan_latency")
+    argv = ["--store", str(wall_store.root), "--samples", "16", "--repeats", "2", "--decode-chunk", "4", "64"]
+    assert plan_latency.main(argv) == 0
+    out = capsys.readouterr().out
+    rows = latency_rows(out)
+    assert [row[1:3] for row in rows] == [["pixels", "4"], ["pixels", "64"]]
+    assert rows[0][3] == rows[1][3]  # the same nodes, whatever the chunks
+    ratio = float(out.split("new-context plan, pixels, chunks of 64 / pixels, chunks of 4: ")[1].split()[0])
+    assert ratio > 0 and math.isfinite(ratio)
+    assert sys.modules["stages.nets.cvae"].DECODE_CHUNK == DECODE_CHUNK  # the CVAE's own number again
 
 
 def test_plan_latency_times_a_stalls_refinement_against_the_new_context_plan(
@@ -120,8 +135,8 @@ def test_plan_latency_times_a_stalls_refinement_against_the_new_context_plan(
     argv += ["--refine-draws", "20"]
     assert plan_latency.main(argv) == 0
     rows = latency_rows(capsys.readouterr().out)
-    assert len(rows) == 1 and len(rows[0]) == 12
-    new_context, refine, ratio = float(rows[0][7]), float(rows[0][10]), float(rows[0][11])
+    assert len(rows) == 1 and len(rows[0]) == 13
+    new_context, refine, ratio = float(rows[0][8]), float(rows[0][11]), float(rows[0][12])
     assert refine > 0 and ratio == pytest.approx(refine / new_context, rel=0.05, abs=0.002)
 
 
