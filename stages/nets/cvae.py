@@ -10,9 +10,10 @@ from torch import nn
 
 from stages.nets.layers import LOGVAR_RANGE, ContextDecoder, ConvEncoder, gaussian_kl, weighted_squares
 
-DECODE_CHUNK = 256
+DECODE_CHUNK = 64
 """Images decoded per pass when sampling many: a batch of this size keeps a layer's activations in the
-CPU's caches (1,500 at once take twice as long on a 2-core CPU) and gives the same images."""
+CPU's caches and gives the same images. On a 2-core CPU in float32, 256 at a time take 1.9 times as long,
+1,500 at once longer still; in bfloat16, 64 and 256 take about as long."""
 
 
 def in_chunks(decode: Callable[[int, int], torch.Tensor], n: int) -> torch.Tensor:
