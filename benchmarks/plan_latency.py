@@ -46,7 +46,6 @@ from stages.core.presets import preset_config
 from stages.data.images import resize
 from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
-from stages.nets import cvae as cvae_module
 from stages.nets.connectivity import Connectivity
 from stages.nets.cvae import CVAE
 from stages.nets.layers import to_tensor, to_uint8
@@ -94,13 +93,13 @@ def new_context_plan(
     n: int,
     precision: str,
     reencode: str = "pixels",
-    chunk: int = cvae_module.DECODE_CHUNK,
+    chunk: int | None = None,
 ) -> tuple[dict[str, float], Planner]:
     """The four parts' seconds for a plan in a new context, and the planner over the graph it built, with
-    `chunk` images decoded per pass."""
+    `chunk` images decoded per pass (None: the CVAE's own number)."""
     t: dict[str, float] = {}
     config = preset_config(HallucinateConfig, "quick", n_samples=n, precision=precision, reencode=reencode)
-    with decoding_in_chunks_of(chunk):
+    with decoding_in_chunks_of(cvae, chunk):
         samples, t["hallucinate"] = timed(
             lambda: to_uint8(draw_nodes(cvae, to_tensor(context[None]), config, 0))
         )
@@ -113,14 +112,17 @@ def new_context_plan(
 
 
 @contextmanager
-def decoding_in_chunks_of(chunk: int) -> Iterator[None]:
-    """The CVAE decodes `chunk` images per pass inside the block, its own number again after it."""
-    own = cvae_module.DECODE_CHUNK
-    cvae_module.DECODE_CHUNK = chunk
+def decoding_in_chunks_of(cvae: CVAE, chunk: int | None) -> Iterator[None]:
+    """`cvae` decodes `chunk` images per pass inside the block (None: its own number), its own number
+    again after it."""
+    if chunk is None:
+        yield
+        return
+    cvae.decode_chunk = chunk
     try:
         yield
     finally:
-        cvae_module.DECODE_CHUNK = own
+        del cvae.decode_chunk
 
 
 def plausible_embeddings(
@@ -147,7 +149,7 @@ def latency_rows(
     n: int,
     repeats: int,
     precision: str,
-    variants: tuple[Variant, ...] = (("pixels", cvae_module.DECODE_CHUNK),),
+    variants: tuple[Variant, ...] = (("pixels", CVAE.decode_chunk),),
     refine_nodes: int = 0,
     refine_draws: int = 0,
 ) -> list[str]:
@@ -170,7 +172,7 @@ def latency_rows(
         planner, total = runs[variants[0]][-1][1], median_total(runs[variants[0]])
         config = ExecuteConfig(refine_nodes=refine_nodes, refine_draws=refine_draws)
         refiner = Refiner.of(cvae, context, config, 0, CPU)
-        with decoding_in_chunks_of(variants[0][1]):
+        with decoding_in_chunks_of(cvae, variants[0][1]):
             refine = float(
                 np.median([refinement_seconds(planner, refiner, start, goal) for _ in range(repeats)])
             )
@@ -242,8 +244,8 @@ def main(argv: list[str] | None = None) -> int:
         "--decode-chunk",
         type=int,
         nargs="+",
-        default=[cvae_module.DECODE_CHUNK],
-        help="Images decoded per pass; several are timed in alternating rounds, with their ratio.",
+        help="Images decoded per pass (default: the CVAE's own); several are timed in alternating rounds, "
+        "with their ratio.",
     )
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
@@ -267,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     refine_columns = ("refine", "refine/new") if args.refine_nodes else ()
     print(" ".join(f"{c:>11}" for c in (*columns, *refine_columns)))
-    variants = tuple(itertools.product(args.reencode, args.decode_chunk))
+    variants = tuple(itertools.product(args.reencode, args.decode_chunk or [cvae.decode_chunk]))
     for n in args.samples:
         rows = latency_rows(
             cvae, cpc, images, n, args.repeats, precision, variants, args.refine_nodes, args.refine_draws

@@ -26,7 +26,7 @@ from stages.core.specs import Models, PlanningSettings
 from stages.data.tasks import held_out_tasks
 from stages.evaluation.evaluate import evaluate
 from stages.evaluation.pipeline import Pipeline, run_pipeline
-from stages.nets.cvae import DECODE_CHUNK
+from stages.nets.cvae import CVAE
 
 REPO = Path(__file__).resolve().parents[1]
 CPU = torch.device("cpu")
@@ -94,7 +94,7 @@ def test_plan_latency_prints_one_row_of_finite_times(wall_store: Store, capsys) 
     plan_latency = script("benchmarks", "plan_latency")
     assert plan_latency.main(["--store", str(wall_store.root), "--samples", "16", "--repeats", "1"]) == 0
     rows = latency_rows(capsys.readouterr().out)
-    assert len(rows) == 1 and len(rows[0]) == 11 and rows[0][1:3] == ["pixels", str(DECODE_CHUNK)]
+    assert len(rows) == 1 and len(rows[0]) == 11 and rows[0][1:3] == ["pixels", str(CVAE.decode_chunk)]
     samples, nodes, *times, ratio = (float(v) for i, v in enumerate(rows[0]) if i not in (1, 2))
     assert 0 < nodes <= samples == 16
     assert all(math.isfinite(t) and t >= 0 for t in times) and ratio > 0
@@ -109,7 +109,7 @@ def test_plan_latency_times_both_judgements_of_the_samples_and_their_ratio(wall_
     out = capsys.readouterr().out
     rows = latency_rows(out)
     assert [row[1] for row in rows] == ["pixels", "latents"]
-    chunks = f"chunks of {DECODE_CHUNK}"
+    chunks = f"chunks of {CVAE.decode_chunk}"
     ratio = float(out.split(f"new-context plan, latents, {chunks} / pixels, {chunks}: ")[1].split()[0])
     assert ratio > 0 and math.isfinite(ratio)
 
@@ -124,7 +124,10 @@ def test_plan_latency_times_decoding_chunk_sizes_in_alternating_rounds(wall_stor
     assert rows[0][3] == rows[1][3]  # the same nodes, whatever the chunks
     ratio = float(out.split("new-context plan, pixels, chunks of 64 / pixels, chunks of 4: ")[1].split()[0])
     assert ratio > 0 and math.isfinite(ratio)
-    assert sys.modules["stages.nets.cvae"].DECODE_CHUNK == DECODE_CHUNK  # the CVAE's own number again
+    cvae = CVAE(32, 4, (8, 16, 32))
+    with plan_latency.decoding_in_chunks_of(cvae, 4):
+        assert cvae.decode_chunk == 4
+    assert "decode_chunk" not in vars(cvae) and cvae.decode_chunk == CVAE.decode_chunk
 
 
 def test_plan_latency_times_a_stalls_refinement_against_the_new_context_plan(

@@ -10,19 +10,19 @@ from torch import nn
 
 from stages.nets.layers import LOGVAR_RANGE, ContextDecoder, ConvEncoder, gaussian_kl, weighted_squares
 
-DECODE_CHUNK = 64
-"""Images decoded per pass when sampling many: a batch of this size keeps a layer's activations in the
-CPU's caches and gives the same images. On a 2-core CPU in float32, 256 at a time take 1.9 times as long,
-1,500 at once longer still; in bfloat16, 64 and 256 take about as long."""
 
-
-def in_chunks(decode: Callable[[int, int], torch.Tensor], n: int) -> torch.Tensor:
-    """decode(start, stop) over consecutive slices of at most DECODE_CHUNK of n items, concatenated."""
-    return torch.cat([decode(i, min(i + DECODE_CHUNK, n)) for i in range(0, n, DECODE_CHUNK)])
+def in_chunks(decode: Callable[[int, int], torch.Tensor], n: int, chunk: int) -> torch.Tensor:
+    """decode(start, stop) over consecutive slices of at most `chunk` of n items, concatenated."""
+    return torch.cat([decode(i, min(i + chunk, n)) for i in range(0, n, chunk)])
 
 
 class CVAE(nn.Module):
     """p(o | c) = sum_z p(o | z, c) p(z | c), with a learned prior on the context and q(z | o, c)."""
+
+    decode_chunk = 64
+    """Images decoded (or encoded) per pass when sampling many: a batch of this size keeps a layer's
+    activations in the CPU's caches and gives the same images. On a 2-core CPU in float32, 256 at a time
+    take 1.9 times as long, 1,500 at once longer still; in bfloat16, 64 and 256 take about as long."""
 
     def __init__(self, image_size: int, latent_dim: int, channels: tuple[int, ...]) -> None:
         super().__init__()
@@ -68,7 +68,11 @@ class CVAE(nn.Module):
         p_logvar = p_logvar.clamp(*LOGVAR_RANGE)
         noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
         z = p_mu + noise * (0.5 * p_logvar).exp()
-        return in_chunks(lambda i, j: self.decoder(z[i:j], h.expand(j - i, -1), context), n), z
+
+        def decode(i: int, j: int) -> torch.Tensor:
+            return self.decoder(z[i:j], h.expand(j - i, -1), context)
+
+        return in_chunks(decode, n, self.decode_chunk), z
 
     @torch.no_grad()
     def reconstruct(self, images: torch.Tensor, contexts: torch.Tensor) -> torch.Tensor:
@@ -87,7 +91,7 @@ class CVAE(nn.Module):
             recon = self._decode_posterior_mean(images[i:j], context, h.expand(j - i, -1)).float()
             return ((recon - images[i:j]) ** 2).flatten(1).sum(1)
 
-        return in_chunks(error, len(images))
+        return in_chunks(error, len(images), self.decode_chunk)
 
     @torch.no_grad()
     def latent_reencoding_error(
@@ -97,7 +101,9 @@ class CVAE(nn.Module):
         decoded from and the mean of q(z | image, c), per image of one context (1, 3, H, W). It needs the
         encoder alone, where `reencoding_error` also decodes every image again."""
         std = self.prior_std(context).float()
-        encoded = in_chunks(lambda i, j: self.latents_of(images[i:j], context).float(), len(images))
+        encoded = in_chunks(
+            lambda i, j: self.latents_of(images[i:j], context).float(), len(images), self.decode_chunk
+        )
         return (((encoded - latents.float()) / std) ** 2).sum(1)
 
     def _decode_posterior_mean(

@@ -54,6 +54,11 @@ def turn_matrices(angle: torch.Tensor) -> torch.Tensor:
 class ObjectCVAE(CVAE):
     """p(o | c) whose samples are the context's agent moved and turned (see the module docstring)."""
 
+    decode_chunk = 256
+    """Its renderer moves pixels instead of running convolutions, and fewer, larger passes are faster:
+    1,500 samples judged by their pixels took 0.389 s in passes of 256 against 0.415 s in passes of 64
+    (float32, 2-core CPU)."""
+
     def __init__(self, image_size: int, latent_dim: int, channels: tuple[int, ...]) -> None:
         if latent_dim < 3:
             raise ValueError(
@@ -132,7 +137,11 @@ class ObjectCVAE(CVAE):
         noise = torch.randn(n, self.latent_dim, generator=generator, device=context.device)
         z = self._prior_sample(noise)
         shared = len(context) == 1
-        return in_chunks(lambda i, j: self.render(z[i:j], context if shared else context[i:j]), n), z
+
+        def render(i: int, j: int) -> torch.Tensor:
+            return self.render(z[i:j], context if shared else context[i:j])
+
+        return in_chunks(render, n, self.decode_chunk), z
 
     @torch.no_grad()
     def sample_with_latents(

@@ -3,7 +3,7 @@ import torch
 from stages.core.config import CvaeConfig, InverseConfig
 from stages.core.params import as_params
 from stages.core.precision import autocast, prepare
-from stages.nets.cvae import CVAE, DECODE_CHUNK
+from stages.nets.cvae import CVAE
 from stages.nets.factory import build
 from stages.nets.inverse import InverseModel
 from stages.nets.layers import LOGVAR_RANGE, foreground_weights, weighted_squares
@@ -93,7 +93,7 @@ def test_an_inverse_model_with_history_reads_the_previous_observation_and_is_reb
 def test_many_samples_are_decoded_in_chunks_into_the_images_of_one_pass() -> None:
     torch.manual_seed(0)
     cvae = CVAE(32, 4, (8, 16, 32)).eval()
-    context, n = torch.rand(1, 3, 32, 32), DECODE_CHUNK * 2 + 7
+    context, n = torch.rand(1, 3, 32, 32), CVAE.decode_chunk * 2 + 7
     with torch.no_grad():
         images = cvae.sample(context, n, torch.Generator().manual_seed(3))
         h = cvae.context_encoder(context)
@@ -112,7 +112,7 @@ def test_many_samples_are_decoded_in_chunks_into_the_images_of_one_pass() -> Non
 def test_the_latent_reencoding_error_is_the_prior_scaled_distance_to_the_posterior_mean() -> None:
     torch.manual_seed(0)
     cvae = CVAE(32, 4, (8, 16, 32)).eval()
-    context, n = torch.rand(1, 3, 32, 32), DECODE_CHUNK + 5
+    context, n = torch.rand(1, 3, 32, 32), CVAE.decode_chunk + 5
     images, latents = cvae.sample_with_latents(context, n, torch.Generator().manual_seed(3))
     errors = cvae.latent_reencoding_error(images, latents, context)
     expected = (((cvae.latents_of(images, context) - latents) / cvae.prior_std(context)) ** 2).sum(1)

@@ -80,3 +80,14 @@ def test_a_saved_object_cvae_is_rebuilt_as_one() -> None:
 def test_the_paint_decoder_leaves_cache_keys_as_they_were() -> None:
     assert "decoder" not in as_params(CvaeConfig())
     assert as_params(preset_config(CvaeConfig, "quick", "insertion"))["decoder"] == "object"
+
+
+def test_the_object_decoder_renders_the_same_samples_in_passes_of_any_size() -> None:
+    model, context = model_with_background(), scene(L_SHAPE)
+    n = ObjectCVAE.decode_chunk + 9
+    with torch.no_grad():
+        own, own_latents = model.sample_with_latents(context, n, torch.Generator().manual_seed(5))
+        model.decode_chunk = 7
+        small, small_latents = model.sample_with_latents(context, n, torch.Generator().manual_seed(5))
+    assert own.shape == (n, 3, SIZE, SIZE)
+    assert torch.equal(own_latents, small_latents) and torch.allclose(own, small, atol=1e-6)
