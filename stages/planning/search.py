@@ -83,7 +83,9 @@ def shortest_path(
     """Dijkstra from start to goal over edge weights raised to `power`; `prune` keeps only edges with
     p >= slack x the tightest connecting p."""
     log_p = normalised_log_scores(log_scores)
-    weights = edge_weights(log_scores, weight) ** power
+    weights = edge_weights(log_scores, weight)
+    if power != 1.0:
+        weights = weights**power
     threshold = -np.inf
     if prune:
         threshold = connecting_threshold(log_p, start, goal) + np.log(slack)
