@@ -34,6 +34,7 @@ KINDS = (
     "video",
     "nodes",
     "graph",
+    "memory",
     "plan",
     "execution",
     "evaluation",

@@ -30,6 +30,7 @@ from stages.core.specs import Models, PlanningSettings
 from stages.data.images import contact_sheet, load_image, save_png
 from stages.data.tasks import read_tasks
 from stages.domains import domain_spec
+from stages.planning.memory_edges import SHORTCUTS
 from stages.planning.search import WEIGHTS
 
 C = TypeVar("C")
@@ -46,10 +47,18 @@ GRAPH_OPTIONS = (
     ConfigOption(GraphConfig, "weight"),
     ConfigOption(GraphConfig, "reject_implausible", flag="--reject-implausible/--keep-implausible"),
 )
+MEMORY_OPTIONS = (
+    ConfigOption(GraphConfig, "memory", flag="--memory/--no-memory"),
+    ConfigOption(GraphConfig, "memory_k", 1),
+    ConfigOption(GraphConfig, "memory_shortcuts"),
+    ConfigOption(GraphConfig, "memory_candidates", 0),
+    ConfigOption(GraphConfig, "join_k", 1),
+)
 PLAN_OPTIONS = (
     SAMPLES,
     REENCODE,
     *GRAPH_OPTIONS,
+    *MEMORY_OPTIONS,
     ConfigOption(PlanConfig, "prune"),
     ConfigOption(PlanConfig, "prune_slack", flag="--slack"),
     ConfigOption(PlanConfig, "edge_power", 1),
@@ -97,6 +106,7 @@ def planning_settings(
     check_weight(values.get("weight"))
     check_choice("--reencode", values.get("reencode"), REENCODINGS)
     check_choice("--turn-to", values.get("turn_to"), TURN_TARGETS)
+    check_choice("--memory-shortcuts", values.get("memory_shortcuts"), SHORTCUTS)
     slack = values.get("prune_slack")
     if slack is not None and not 0 < slack <= 1:
         raise HtmError(f"--slack must lie in (0, 1], got {slack}")

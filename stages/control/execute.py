@@ -24,7 +24,8 @@ from stages.domains.base import Domain
 from stages.evaluation.metrics import aggregate
 from stages.nets.load import load_cvae, load_inverse
 from stages.planning.frame_pool import FramePool
-from stages.planning.planner import Planner, make_planner
+from stages.planning.memory_planner import MemoryPlanner, memory_planner
+from stages.planning.planner import GraphPlanner, Planner, make_planner
 from stages.planning.refine import NodeSource, Refiner
 from stages.planning.task_graph import graph_for_task, hallucination_images
 
@@ -40,13 +41,26 @@ def run_tasks(
     refining_cvae = load_cvae(models.cvae, device) if refines and models.cvae else None
     pool: FramePool | None = None
 
+    memory: MemoryPlanner | None = None
+    if settings.graph.memory:
+        started = time.perf_counter()
+        memory = memory_planner(store, models, settings, device)
+        memory_seconds = time.perf_counter() - started
+
     def run_one(domain: Domain, task: Task) -> Episode:
         context_image, start_image, _ = render_task(domain, task)
         started = time.perf_counter()
-        nodes, graph = graph_for_task(store, models, context_image, settings, device, start_image=start_image)
-        planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
-        prepare_seconds = time.perf_counter() - started
-        densify = denser_planner(store, models, context_image, start_image, settings, device)
+        planner: GraphPlanner
+        densify: Densify | None = None
+        if memory is not None:
+            planner, prepare_seconds = memory, memory_seconds
+        else:
+            nodes, graph = graph_for_task(
+                store, models, context_image, settings, device, start_image=start_image
+            )
+            planner = make_planner(nodes.info, graph.info, models.connectivity, settings.plan, device)
+            prepare_seconds = time.perf_counter() - started
+            densify = denser_planner(store, models, context_image, start_image, settings, device)
         nonlocal pool
         refiner: NodeSource | None = None
         if refining_cvae is not None:

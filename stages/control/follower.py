@@ -17,7 +17,7 @@ from stages.data.tasks import Task
 from stages.domains.base import Domain
 from stages.nets.inverse import InverseModel
 from stages.nets.layers import to_tensor
-from stages.planning.planner import Planner, VisualPlan
+from stages.planning.planner import GraphPlanner, Planner, VisualPlan
 from stages.planning.refine import NodeSource
 
 
@@ -29,7 +29,7 @@ class Follower:
 
     def __init__(
         self,
-        planner: Planner,
+        planner: GraphPlanner,
         inverse: InverseModel,
         context: np.ndarray,
         device: torch.device,
@@ -80,7 +80,7 @@ class Follower:
         return self.held.act(logits, (self.plans_followed, self.target))
 
 
-def stalled_region(planner: Planner, plan: VisualPlan, follower: Follower, alike: bool) -> list[int]:
+def stalled_region(planner: GraphPlanner, plan: VisualPlan, follower: Follower, alike: bool) -> list[int]:
     """The graph nodes to leave out after a stall on the target waypoint: that waypoint or, when the target
     is the goal, the waypoint the failed edge into the goal leaves from; with `alike`, their look-alikes."""
     stuck_on = plan.nodes[follower.target]
@@ -100,14 +100,14 @@ def unchanged(before: np.ndarray, after: np.ndarray) -> bool:
     return int(np.abs(after.astype(np.int16) - before).max()) <= STILL_LEVEL
 
 
-Densify = Callable[[], Planner]
+Densify = Callable[[], GraphPlanner]
 """Builds the planner over a denser graph of the same context."""
 
 
 def run_episode(
     domain: Domain,
     task: Task,
-    planner: Planner,
+    planner: GraphPlanner,
     inverse: InverseModel,
     config: ExecuteConfig,
     device: torch.device,
@@ -148,7 +148,7 @@ def run_episode(
 
     obs = resize(images.start, size)
     if refiner is not None and config.task_nodes:
-        extra = refiner.nodes_for(obs, goal, planner, config.task_nodes)
+        extra = refiner.nodes_for(obs, goal, dense(planner), config.task_nodes)
         planner = follower.planner = refined(episode, planner, extra)
     plan = replan(obs)
     stalled, stalls, last_target, frozen = 0, 0, follower.target, 0
@@ -167,7 +167,7 @@ def run_episode(
                     else []
                 )
                 if refiner is not None and config.refine_nodes:
-                    extra = refiner.nodes_for(obs, plan.images[follower.target], planner)
+                    extra = refiner.nodes_for(obs, plan.images[follower.target], dense(planner))
                     planner = follower.planner = refined(episode, planner, extra)
                 episode.avoided.extend(n for n in region if n not in set(episode.avoided))
             plan, stalled = replan(obs), 0
@@ -189,14 +189,20 @@ def run_episode(
     return episode
 
 
-def refined(episode: Episode, planner: Planner, images: np.ndarray) -> Planner:
+def dense(planner: GraphPlanner) -> Planner:
+    """The planner as a dense graph's, which refining nodes are chosen for (a memory graph refuses them)."""
+    assert isinstance(planner, Planner), "refining nodes needs a dense graph"
+    return planner
+
+
+def refined(episode: Episode, planner: GraphPlanner, images: np.ndarray) -> GraphPlanner:
     """The planner with those of `images` the plausibility head passes added to its graph."""
     grown, added = planner.with_nodes(images)
     episode.refined_nodes += added
     return grown
 
 
-def switch_to_denser(episode: Episode, densify: Densify, step: int) -> Planner:
+def switch_to_denser(episode: Episode, densify: Densify, step: int) -> GraphPlanner:
     """The denser graph's planner; nodes avoided so far are of the old graph, so none is avoided now."""
     episode.densified_at = step
     episode.avoided.clear()

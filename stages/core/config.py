@@ -261,6 +261,19 @@ class GraphConfig:
     `binary` (1 for every edge the pruning threshold keeps)."""
     reject_implausible: bool = True
     """Leave out the hallucinations the connectivity model scores as implausible (below its floor)."""
+    memory: bool = False
+    """For a domain planned over dataset frames: plan over a memory graph of every frame, the data's own
+    steps as edges with a few shortcuts per frame (sparse), instead of a random draw of n_samples frames."""
+    memory_k: int = 8
+    """Shortcut edges per frame of a memory graph: to the frames the energy model links it to most
+    strongly."""
+    memory_shortcuts: str = "both-ways"
+    """How a memory graph's shortcuts (and the start's and goal's joins) are chosen: `both-ways` (linked in
+    both directions, so a step that cannot be undone comes from the data's own steps) or `forward`."""
+    memory_candidates: int = 0
+    """Frames each frame's shortcuts are chosen among (drawn once at random; 0: every frame)."""
+    join_k: int = 32
+    """Frames the start joins (and that join the goal) by their strongest links, in a memory graph."""
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,11 @@ KEYLESS: dict[str, Any] = {
     "reencode": "pixels",
     "freeze_steps": 0,
     "edge_power": 1.0,
+    "memory": False,
+    "memory_k": 8,
+    "memory_shortcuts": "both-ways",
+    "memory_candidates": 0,
+    "join_k": 32,
 }
 """Settings left out of cache keys at these values (see `as_params`)."""
 

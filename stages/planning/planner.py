@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Collection
 from dataclasses import dataclass
+from typing import Protocol
 
 import h5py
 import numpy as np
@@ -50,6 +51,32 @@ class VisualPlan:
     embeddings: torch.Tensor
     threshold: float
     cost: float
+
+
+class NodeImages(Protocol):
+    @property
+    def images(self) -> np.ndarray: ...
+
+
+class GraphPlanner(Protocol):
+    """What the controller asks of a planner: a plan, how an observation links to it, and look-alikes of a
+    node; `Planner` over a dense graph, `MemoryPlanner` over a dataset's memory graph."""
+
+    @property
+    def size(self) -> int: ...
+
+    @property
+    def graph(self) -> NodeImages: ...
+
+    def embed(self, images: np.ndarray) -> torch.Tensor: ...
+
+    def plan(self, start: np.ndarray, goal: np.ndarray, avoid: Collection[int] = ()) -> VisualPlan: ...
+
+    def log_p_to_plan(self, z_obs: torch.Tensor, plan: VisualPlan) -> np.ndarray: ...
+
+    def alike(self, node: int, threshold: float) -> list[int]: ...
+
+    def with_nodes(self, images: np.ndarray) -> tuple[GraphPlanner, int]: ...
 
 
 class Planner:
