@@ -3,14 +3,14 @@ over every frame of a dataset, with the start and goal joined through their own 
 
 from __future__ import annotations
 
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
 from artifacts.errors import HtmError
-from artifacts.store import ArtifactInfo, Store
+from artifacts.store import Store
 from stages.core.config import GraphConfig, PlanConfig
 from stages.core.specs import Models, PlanningSettings
 from stages.nets.connectivity import Connectivity
@@ -19,6 +19,9 @@ from stages.planning.build_graph import embed
 from stages.planning.build_memory import Memory, build_memory, read_frames
 from stages.planning.memory_search import MEMORY_WEIGHTS, Joins, SparseGraph, memory_path
 from stages.planning.planner import VisualPlan
+
+FrameSource = Callable[[np.ndarray], np.ndarray]
+"""uint8 (len(flat), h, w, 3): the frames at flat indices of the memory's grid, at the model's size."""
 
 MAP_NODES = 1000
 """Frames shown as the graph's nodes on a plan map (a memory graph's every frame would be too many)."""
@@ -48,19 +51,18 @@ class MemoryPlanner:
     def __init__(
         self,
         memory: Memory,
-        dataset: ArtifactInfo,
+        frames: FrameSource,
         model: Connectivity,
         graph_config: GraphConfig,
         plan_config: PlanConfig,
         device: torch.device,
     ):
-        self.memory, self.dataset, self.model, self.device = memory, dataset, model, device
+        self.memory, self.frames, self.model, self.device = memory, frames, model, device
         self.config, self.graph_config, self.weight = plan_config, graph_config, graph_config.weight
         self.z = torch.from_numpy(memory.embeddings).to(device).float()
         self.zw = self.z @ model.W.detach().float().T
         self.normaliser = memory.edges.normaliser
         self.sparse = SparseGraph.of(memory.edges)
-        self.image_size = memory.context.shape[0]
         self.graph = NodeSample(
             self.frames(np.linspace(0, self.size - 1, min(MAP_NODES, self.size)).astype(int))
         )
@@ -68,9 +70,6 @@ class MemoryPlanner:
     @property
     def size(self) -> int:
         return len(self.memory.embeddings)
-
-    def frames(self, flat: np.ndarray) -> np.ndarray:
-        return read_frames(self.dataset, flat, self.image_size)
 
     def embed(self, images: np.ndarray) -> torch.Tensor:
         return embed(self.model, images, self.memory.context, self.device)
@@ -109,7 +108,13 @@ class MemoryPlanner:
     @torch.no_grad()
     def plan(self, start: np.ndarray, goal: np.ndarray, avoid: Collection[int] = ()) -> VisualPlan:
         """The cheapest path from start to goal over the memory, never through the frames in `avoid`."""
-        ends = self.embed(np.stack([start, goal]))
+        return self.plan_embedded(self.embed(np.stack([start, goal])), start, goal, avoid)
+
+    @torch.no_grad()
+    def plan_embedded(
+        self, ends: torch.Tensor, start: np.ndarray, goal: np.ndarray, avoid: Collection[int] = ()
+    ) -> VisualPlan:
+        """`plan` with the start's and the goal's embeddings (2, d) given."""
         avoided = np.zeros(self.size, bool)
         avoided[[i for i in avoid if i < self.size]] = True
         config = self.config
@@ -161,4 +166,8 @@ def memory_planner(
         raise HtmError(f"a memory graph weighs edges by {' or '.join(MEMORY_WEIGHTS)}; pass --weight density")
     built = build_memory(store, models.frames, models.connectivity, settings.graph, device)
     model = load_connectivity(models.connectivity, device)
-    return MemoryPlanner(Memory.read(built.info), models.frames, model, settings.graph, settings.plan, device)
+    memory = Memory.read(built.info)
+    dataset, size = models.frames, memory.context.shape[0]
+    return MemoryPlanner(
+        memory, lambda flat: read_frames(dataset, flat, size), model, settings.graph, settings.plan, device
+    )
