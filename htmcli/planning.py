@@ -4,19 +4,20 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
-from typing import Annotated, TypeVar
+from typing import TYPE_CHECKING, Annotated, TypeVar
 
 import h5py
 import numpy as np
 import typer
 
 from artifacts.errors import HtmError
-from artifacts.store import ArtifactInfo
+from artifacts.store import ArtifactInfo, Store
 from htmcli.fields import STAGE, Common, ConfigOption, Overrides, config_options, fields_of, with_options
 from htmcli.options import AllowStretchOpt, ConnectivityRef, CvaeRef, FramesRef, InverseRef, NodesRef
 from htmcli.session import Session
 from stages.core import progress
 from stages.core.config import (
+    MEMORY_SHORTCUTS,
     REENCODINGS,
     TURN_TARGETS,
     ExecuteConfig,
@@ -26,12 +27,15 @@ from stages.core.config import (
 )
 from stages.core.precision import resolve as resolve_precision
 from stages.core.presets import preset_config
+from stages.core.runner import StageOutcome
 from stages.core.specs import Models, PlanningSettings
 from stages.data.images import contact_sheet, load_image, save_png
 from stages.data.tasks import read_tasks
 from stages.domains import domain_spec
-from stages.planning.memory_edges import SHORTCUTS
 from stages.planning.search import WEIGHTS
+
+if TYPE_CHECKING:
+    import torch
 
 C = TypeVar("C")
 ImagePath = Annotated[Path, typer.Option(help="A PNG or JPEG image.")]
@@ -106,7 +110,7 @@ def planning_settings(
     check_weight(values.get("weight"))
     check_choice("--reencode", values.get("reencode"), REENCODINGS)
     check_choice("--turn-to", values.get("turn_to"), TURN_TARGETS)
-    check_choice("--memory-shortcuts", values.get("memory_shortcuts"), SHORTCUTS)
+    check_choice("--memory-shortcuts", values.get("memory_shortcuts"), MEMORY_SHORTCUTS)
     slack = values.get("prune_slack")
     if slack is not None and not 0 < slack <= 1:
         raise HtmError(f"--slack must lie in (0, 1], got {slack}")
@@ -290,6 +294,12 @@ def plan_command(
     from stages.planning.plan import plan_stage, strip_path, write_plan_gif
     from stages.planning.task_graph import graph_for_task
 
+    if settings.graph.memory:
+        if frames is None:
+            raise HtmError("--memory plans over a dataset's frames; pass --frames DATASET")
+        memory_plan = plan_on_memory(session.store, models, settings, images, dev, common.force)
+        session.emit(memory_plan, strip=str(strip_path(memory_plan.info)))
+        return
     nodes, graph = graph_for_task(
         session.store, models, images.get("context"), settings, dev, common.force, images["start"]
     )
@@ -321,6 +331,26 @@ def plan_command(
     if gif:
         extra["gif"] = str(write_plan_gif(outcome.info))
     session.emit(outcome, **extra)
+
+
+def plan_on_memory(
+    store: Store,
+    models: Models,
+    settings: PlanningSettings,
+    images: dict[str, np.ndarray],
+    device: torch.device,
+    force: bool,
+) -> StageOutcome:
+    """A plan over the memory graph of the models' dataset (built once, a `memory` artifact)."""
+    from stages.core.params import as_params
+    from stages.planning.memory_planner import memory_planner
+    from stages.planning.plan import PlanEnds, plan_with
+
+    planner, memory = memory_planner(store, models, settings, device)
+    params = {"graph": as_params(settings.graph), "plan": as_params(settings.plan)}
+    inputs = {"memory": memory, "connectivity": models.connectivity}
+    ends = PlanEnds(images["start"], images["goal"], planner.memory.context)
+    return plan_with(store, planner, inputs, params, ends, force)
 
 
 @with_options(STAGE, EXECUTE_OPTIONS)

@@ -44,7 +44,7 @@ def run_tasks(
     memory: MemoryPlanner | None = None
     if settings.graph.memory:
         started = time.perf_counter()
-        memory = memory_planner(store, models, settings, device)
+        memory, _ = memory_planner(store, models, settings, device)
         memory_seconds = time.perf_counter() - started
 
     def run_one(domain: Domain, task: Task) -> Episode:

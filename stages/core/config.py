@@ -288,6 +288,9 @@ class PlanConfig:
     step in one direction."""
 
 
+MEMORY_SHORTCUTS = ("both-ways", "forward")
+"""How a memory graph's shortcuts are chosen (see GraphConfig.memory_shortcuts)."""
+
 TURN_TARGETS = ("off", "goal", "waypoint", "stalled")
 """What the controller's `turn_to` turns the agent onto."""
 

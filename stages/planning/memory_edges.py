@@ -10,7 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-SHORTCUTS = ("both-ways", "forward")
+from stages.core.config import MEMORY_SHORTCUTS
+
+SHORTCUTS = MEMORY_SHORTCUTS
 """How a frame's shortcuts are chosen: `both-ways` by min(log p(i -> j), log p(j -> i)), the frames it is
 linked to in both directions (transitions that can be undone; a grasp, which cannot, comes only from the
 data's own steps); `forward` by log p(i -> j) alone."""

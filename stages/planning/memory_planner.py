@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from artifacts.errors import HtmError
-from artifacts.store import Store
+from artifacts.store import ArtifactInfo, Store
 from stages.core.config import GraphConfig, PlanConfig
 from stages.core.specs import Models, PlanningSettings
 from stages.nets.connectivity import Connectivity
@@ -156,7 +156,7 @@ class MemoryPlanner:
 
 def memory_planner(
     store: Store, models: Models, settings: PlanningSettings, device: torch.device
-) -> MemoryPlanner:
+) -> tuple[MemoryPlanner, ArtifactInfo]:
     """The memory graph of the models' dataset (a cached `memory` artifact) and its planner."""
     if models.frames is None:
         raise HtmError("a memory graph is built over a dataset's frames; pass --frames DATASET")
@@ -168,6 +168,7 @@ def memory_planner(
     model = load_connectivity(models.connectivity, device)
     memory = Memory.read(built.info)
     dataset, size = models.frames, memory.context.shape[0]
-    return MemoryPlanner(
+    planner = MemoryPlanner(
         memory, lambda flat: read_frames(dataset, flat, size), model, settings.graph, settings.plan, device
     )
+    return planner, built.info

@@ -9,6 +9,7 @@ import h5py
 import numpy as np
 import pytest
 
+from stages.data.images import resize
 from stages.data.tasks import read_tasks
 from tests.helpers import (
     assert_one_line_error,
@@ -98,6 +99,39 @@ def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Pat
     assert widened.returncode == 0, widened.stderr
     assert json.loads(widened.stdout)["refined_nodes"] == 6, (
         "six dataset frames joined the graph before it planned"
+    )
+
+
+@pytest.mark.slow
+def test_memory_graph_plans_and_executes_over_every_frame(arm_run: tuple[Path, dict], tmp_path: Path) -> None:
+    store, payload = arm_run
+    collected = payload["stages"]["collect"]
+    task = tmp_path / "task"
+    write_task(task, "--domain", "arm", "--split", "test", "--index", "1", "--json")
+    images = ["--start", str(task / "start.png"), "--goal", str(task / "goal.png")]
+    memory = ("--preset", "tiny", "--memory", "--json")
+    planned = htm("plan", "--frames", collected["id"], *images, *memory, store=store)
+    assert planned.returncode == 0, planned.stderr
+    with h5py.File(json.loads(planned.stdout)["artifact"], "r") as f:
+        nodes, plan = f["nodes"][()], f["images"][()]
+    with h5py.File(collected["artifact"], "r") as f:
+        frames = resize(f["observations"][()].reshape(-1, 64, 64, 3), plan.shape[1])
+    assert nodes[0] == len(frames) and nodes[-1] == len(frames) + 1, "start and goal follow the 132 frames"
+    for image, node in zip(plan[1:-1], nodes[1:-1], strict=True):
+        assert np.array_equal(image, frames[node]), "every waypoint is the dataset's own frame"
+    (built,) = (store / "memory").glob("*.h5")
+    with h5py.File(built, "r") as f:
+        assert f["embeddings"].shape[0] == len(frames) and f["shortcut_to"].shape == (len(frames), 8)
+        assert (f["following"][()] >= 0).sum() == 12 * 10, "each trajectory's ten steps are edges"
+
+    run = ("execute", "--task", str(task / "task.json"), *memory, "--max-steps", "5")
+    executed = htm_in_process(*run, store=store)
+    assert executed.returncode == 0, executed.stderr
+    assert json.loads(executed.stdout)["start_held"] is True
+    assert len(list((store / "memory").glob("*.h5"))) == 1, "the memory graph is built once"
+    assert_one_line_error(htm_in_process(*run, "--task-nodes", "4", store=store), "holds every frame already")
+    assert_one_line_error(
+        htm_in_process(*run, "--memory-shortcuts", "sideways", store=store), "unknown --memory-shortcuts"
     )
 
 
