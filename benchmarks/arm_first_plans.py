@@ -4,7 +4,7 @@ the domain's automatic check (`check_plan`, as the evaluation judges first plans
 the feasible plans of all tasks and of the free starts, and writes each variant's plan strips as one
 picture (a row a task) under --out.
 
-    python benchmarks/arm_first_plans.py --store DIR [--tasks 14] [--first 0] [--out DIR]
+    python benchmarks/arm_first_plans.py --store DIR [--tasks 14] [--first 0] [--out DIR] [--frames ID]
         [--variant ''] [--variant 'memory=1,memory_shortcuts=forward'] ...
 
 A variant is comma-separated GraphConfig/PlanConfig fields (name=value) over the quick preset's settings;
@@ -72,11 +72,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--first", type=int, default=0, help="index of the first test task")
     parser.add_argument("--out", type=Path, default=Path("arm-first-plans"))
     parser.add_argument("--variant", action="append", default=None)
+    parser.add_argument("--connectivity", help="id or path (default: the newest)")
+    parser.add_argument("--frames", help="the dataset planned over (default: the model's own)")
     parser.add_argument("--why", action="store_true", help="print what the check finds in each plan")
     args = parser.parse_args(argv)
     torch.set_grad_enabled(False)
     store = Store(args.store)
-    dataset, connectivity = store.resolve(None, "dataset", "arm"), store.resolve(None, "connectivity", "arm")
+    connectivity = store.resolve(args.connectivity, "connectivity", "arm")
+    dataset = (
+        store.resolve(args.frames, "dataset", "arm")
+        if args.frames
+        else store.input_of(connectivity, "dataset")
+    )
+    if dataset is None:
+        raise SystemExit(f"the dataset {connectivity.id} was trained on is not in the store; pass --frames")
     models = Models(None, connectivity, None, dataset)
     domain = make_domain("arm")
     indices = range(args.first, args.first + args.tasks)
@@ -94,9 +103,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             check = check_plan(plan.images)
             feasible.append(check.feasible)
             if args.why and check.problems:
-                print(
-                    f"  task {indices[len(feasible) - 1]}, {len(plan.nodes)} images: {'; '.join(check.problems)}"
-                )
+                index = indices[len(feasible) - 1]
+                print(f"  task {index}, {len(plan.nodes)} images: {'; '.join(check.problems)}")
             rows.append(strip(display_size(plan.images[:16], 64)))
         ok, ok_free = sum(feasible), sum(f for f, s in zip(feasible, free, strict=True) if s)
         lengths = [r.shape[1] for r in rows]

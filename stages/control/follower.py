@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 import torch
@@ -190,9 +191,9 @@ def run_episode(
 
 
 def dense(planner: GraphPlanner) -> Planner:
-    """The planner as a dense graph's, which refining nodes are chosen for (a memory graph refuses them)."""
-    assert isinstance(planner, Planner), "refining nodes needs a dense graph"
-    return planner
+    """The planner as a dense graph's, which refining nodes are chosen for (`memory_planner` refuses
+    refining options before a memory graph's episode starts)."""
+    return cast(Planner, planner)
 
 
 def refined(episode: Episode, planner: GraphPlanner, images: np.ndarray) -> GraphPlanner:
