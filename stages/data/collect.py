@@ -6,20 +6,30 @@ import multiprocessing
 import os
 import signal
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from functools import partial
 from pathlib import Path
 
 import h5py
+import numpy as np
 
 from artifacts.h5io import create_array, create_images, fill_rows, write_json_attr
 from artifacts.store import Store
 from stages.core import progress
 from stages.core.config import CollectConfig
 from stages.core.runner import StageOutcome, Work, Writer, run_stage
+from stages.core.seeds import context_rng
 from stages.core.specs import collect_spec
-from stages.data.context_files import context_file, load_member, save_collected
+from stages.data.context_files import (
+    context_data,
+    context_file,
+    draw_trajectories,
+    load_member,
+    roll_out,
+    save_collected,
+    save_context,
+)
 from stages.domains import domain_spec, make_domain
 from stages.domains.base import Domain, DomainSpec
 
@@ -49,15 +59,20 @@ def collect(
             work.resumed = True
             finished = config.n_contexts - len(pending)
             progress.log(f"collect: resuming after {finished} of {config.n_contexts} finished contexts")
-        with progress.bar("collect", len(pending)) as advance:
-            if on_ray:
-                from stages.data.collect_ray import collect_on_ray
+        split = min(workers or default_workers(), config.n_trajectories)
+        if pending and config.n_contexts == 1 and not on_ray and split > 1:
+            with progress.bar("collect: trajectories", config.n_trajectories) as advance:
+                _collect_split(domain_name, config, seed, work.work_dir, pending[0], split, advance)
+        elif pending:
+            with progress.bar("collect", len(pending)) as advance:
+                if on_ray:
+                    from stages.data.collect_ray import collect_on_ray
 
-                done = collect_on_ray(domain_name, config, seed, work.work_dir, pending, ray_address)
-            else:
-                done = _collect_contexts(domain_name, config, seed, work.work_dir, pending, workers)
-            for _ in done:
-                advance()
+                    done = collect_on_ray(domain_name, config, seed, work.work_dir, pending, ray_address)
+                else:
+                    done = _collect_contexts(domain_name, config, seed, work.work_dir, pending, workers)
+                for _ in done:
+                    advance()
         files = [context_file(work.work_dir, i) for i in range(config.n_contexts)]
         metadata = domain_metadata(domain_spec(domain_name))
         n_frames = config.n_contexts * config.n_trajectories * (config.trajectory_length + 1)
@@ -85,16 +100,64 @@ def _collect_contexts(
         finally:
             domain.close()
         return
+    with _pool(domain_name, workers) as pool:
+        futures = [pool.submit(_worker_collect, i, config, seed, work_dir) for i in indices]
+        for future in as_completed(futures):
+            yield future.result()
+
+
+SPLIT_CHUNKS_PER_WORKER = 8
+"""A lone context's trajectories are rolled out in this many chunks per worker (progress between them)."""
+
+
+def _collect_split(
+    domain_name: str,
+    config: CollectConfig,
+    seed: int,
+    work_dir: Path,
+    index: int,
+    workers: int,
+    advance: Callable[..., None],
+) -> None:
+    """One context's trajectories split over worker processes: its random stream is drawn here in order
+    (so the data is the same as in one process), the roll-outs run in chunks on the workers."""
+    domain = make_domain(domain_name)
+    try:
+        draws = draw_trajectories(domain, config, context_rng(seed, index))
+        chunks = np.array_split(np.arange(config.n_trajectories), workers * SPLIT_CHUNKS_PER_WORKER)
+        parts: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        with _pool(domain_name, workers) as pool:
+            futures = {
+                pool.submit(_worker_roll_out, draws.context, draws.starts[c], draws.actions[c]): m
+                for m, c in enumerate(chunks)
+                if len(c)
+            }
+            for future in as_completed(futures):
+                parts[futures[future]] = future.result()
+                advance(len(chunks[futures[future]]))
+        ordered = [parts[m] for m in sorted(parts)]
+        observations = np.concatenate([o for o, _ in ordered])
+        states = np.concatenate([st for _, st in ordered])
+        save_context(context_file(work_dir, index), context_data(domain, draws, observations, states))
+    finally:
+        domain.close()
+
+
+def _pool(domain_name: str, workers: int) -> ProcessPoolExecutor:
     # Each worker process opens its own renderer; spawn (not fork) so none inherits an OpenGL context.
-    with ProcessPoolExecutor(
+    return ProcessPoolExecutor(
         workers,
         mp_context=multiprocessing.get_context("spawn"),
         initializer=_start_worker,
         initargs=(domain_name, os.getpid()),
-    ) as pool:
-        futures = [pool.submit(_worker_collect, i, config, seed, work_dir) for i in indices]
-        for future in as_completed(futures):
-            yield future.result()
+    )
+
+
+def _worker_roll_out(
+    context: np.ndarray, starts: np.ndarray, actions: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    assert _worker_domain is not None
+    return roll_out(_worker_domain, context, starts, actions)
 
 
 _worker_domain: Domain | None = None

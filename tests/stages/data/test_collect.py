@@ -8,7 +8,13 @@ from stages.core.config import CollectConfig
 from stages.core.presets import preset_config
 from stages.core.seeds import context_rng
 from stages.data.collect import _write_dataset, collect, domain_metadata
-from stages.data.context_files import collect_context, context_file, save_context
+from stages.data.context_files import (
+    collect_context,
+    context_file,
+    draw_trajectories,
+    roll_out,
+    save_context,
+)
 from stages.domains import make_domain
 from stages.domains.obstacle.geometry import overlaps_many
 from stages.domains.wall.geometry import INFLATED_HALF
@@ -61,6 +67,28 @@ def test_any_number_of_workers_writes_the_same_dataset(tmp_path) -> None:
     with h5py.File(one.info.path) as a, h5py.File(three.info.path) as b:
         for name in ("observations", "actions", "states", "contexts/images", "contexts/params"):
             assert np.array_equal(a[name][()], b[name][()]), name
+
+
+@pytest.mark.parametrize("domain_name", ["arm", "wall"])
+def test_a_lone_contexts_trajectories_split_over_workers_give_the_same_data(tmp_path, domain_name) -> None:
+    config = CollectConfig(n_contexts=1, n_trajectories=5, trajectory_length=3)
+    one = collect(Store(tmp_path / "one"), domain_name, config, seed=2, workers=1)
+    two = collect(Store(tmp_path / "two"), domain_name, config, seed=2, workers=2)
+    assert one.info.key == two.info.key
+    with h5py.File(one.info.path) as a, h5py.File(two.info.path) as b:
+        for name in ("observations", "actions", "states", "contexts/images", "contexts/params"):
+            assert np.array_equal(a[name][()], b[name][()]), name
+
+
+def test_drawing_then_rolling_out_is_collecting(tmp_path) -> None:
+    domain = make_domain("arm")
+    config = CollectConfig(n_contexts=1, n_trajectories=3, trajectory_length=4)
+    whole = collect_context(domain, config, context_rng(0, 0))
+    draws = draw_trajectories(domain, config, context_rng(0, 0))
+    observations, states = roll_out(domain, draws.context, draws.starts[1:], draws.actions[1:])
+    domain.close()
+    assert np.array_equal(whole.actions, draws.actions)
+    assert np.array_equal(whole.observations[1:], observations) and np.array_equal(whole.states[1:], states)
 
 
 def test_no_obstacle_frame_has_the_block_inside_the_chain(store: Store) -> None:
