@@ -7,7 +7,7 @@ picture (a row a task) under --out.
     python benchmarks/arm_first_plans.py --store DIR [--tasks 14] [--first 0] [--out DIR] [--frames ID]
         [--variant ''] [--variant 'memory=1,memory_shortcuts=forward'] ...
 
-A variant is comma-separated GraphConfig/PlanConfig fields (name=value) over the quick preset's settings;
+A variant is comma-separated GraphConfig/PlanConfig fields (name=value) over a preset's (--preset quick);
 '' is today's graph. The store must hold the arm's dataset and connectivity model (the newest are taken).
 """
 
@@ -47,11 +47,11 @@ def parse_variant(text: str) -> dict[str, Any]:
     return values
 
 
-def settings_of(variant: dict[str, Any]) -> PlanningSettings:
+def settings_of(variant: dict[str, Any], preset: str = "quick") -> PlanningSettings:
     def config(cls: type) -> Any:
         names = {f.name: f.type for f in dataclasses.fields(cls)}
         own = {k: (bool(v) if names[k] in ("bool", bool) else v) for k, v in variant.items() if k in names}
-        return preset_config(cls, "quick", "arm", **own)
+        return preset_config(cls, preset, "arm", **own)
 
     return PlanningSettings(
         config(HallucinateConfig), config(GraphConfig), config(PlanConfig), config(ExecuteConfig), 0
@@ -74,6 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--variant", action="append", default=None)
     parser.add_argument("--connectivity", help="id or path (default: the newest)")
     parser.add_argument("--frames", help="the dataset planned over (default: the model's own)")
+    parser.add_argument("--preset", default="quick", help="the settings variants start from")
     parser.add_argument("--why", action="store_true", help="print what the check finds in each plan")
     args = parser.parse_args(argv)
     torch.set_grad_enabled(False)
@@ -95,7 +96,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     domain.close()
     args.out.mkdir(parents=True, exist_ok=True)
     for text in args.variant or [""]:
-        planner = planner_of(store, models, settings_of(parse_variant(text)))
+        planner = planner_of(store, models, settings_of(parse_variant(text), args.preset))
         feasible, rows = [], []
         size = planner.graph.images.shape[1]
         for _, start, goal in rendered:

@@ -317,6 +317,39 @@ def test_arm_plan_check_plans_the_first_tasks_over_dataset_frames(
     assert sorted(p.name for p in tmp_path.glob("*.png")) == ["plan-000.png", "plan-001.png"]
 
 
+def test_arm_first_plans_counts_each_variants_feasible_plans_and_draws_them(
+    arm_store: Store, tmp_path: Path, capsys
+) -> None:
+    first_plans = script("benchmarks", "arm_first_plans")
+    argv = ["--store", str(arm_store.root), "--tasks", "2", "--preset", "tiny", "--out", str(tmp_path)]
+    assert first_plans.main([*argv, "--variant", "", "--variant", "memory=1,join_k=4"]) == 0
+    rows = re.findall(
+        r"^(\S+) +feasible (\d)/2, free starts (\d)/1  ([F.]{2})$", capsys.readouterr().out, re.M
+    )
+    assert [row[0] for row in rows] == ["today", "memory=1,join_k=4"]
+    for _, feasible, free, marks in rows:
+        assert int(feasible) == marks.count("F") and int(free) == (marks[0] == "F")
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == ["memory-1_join_k-4.png", "today.png"]
+
+
+def test_memory_graph_times_a_plan_beside_the_dense_planner(capsys) -> None:
+    memory_graph = script("benchmarks", "memory_graph")
+    assert memory_graph.main(["--frames", "510", "--candidates", "0", "--plans", "2"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"^dense planner, 1,000 frames: [\d.]+ s a plan, peak \d+ MB$", out, re.M)
+    row = re.search(
+        r"^memory graph, 510 frames \(510 candidates, ([\d,]+) edges\): built in [\d.]+ s; a plan ([\d.]+) s "
+        r"median, ([\d.]+) s max \(([\d.]+) x the dense planner's\), (\d+) nodes; peak (\d+) MB$",
+        out,
+        re.M,
+    )
+    assert row is not None, out
+    assert 500 <= int(row[1].replace(",", "")) <= 500 + 510 * 8, (
+        "ten trajectories' steps and 8 shortcuts a frame"
+    )
+    assert 0 < float(row[2]) <= float(row[3]) and int(row[5]) >= 2 and int(row[6]) > 0
+
+
 def test_maze_exploration_prints_each_policys_share_of_free_cells(capsys) -> None:
     maze_exploration = script("tools", "maze_exploration")
     assert maze_exploration.main(["--contexts", "1", "--trajectories", "2", "--length", "4"]) == 0
