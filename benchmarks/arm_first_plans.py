@@ -1,7 +1,8 @@
 """The arm's first plans, without executing them: for each held-out test task, the plan from its start
 image to its goal image by today's graph (a random draw of frames) and by memory-graph variants, judged by
-the domain's automatic check (`check_plan`, as the evaluation judges first plans). Prints, per variant,
-the feasible plans of all tasks and of the free starts, and writes each variant's plan strips as one
+the domain's automatic check (`check_plan`, as the evaluation judges first plans) and by the check that
+lets an edge stand for up to 10 steps (`check_plan_within`). Prints, per variant, the feasible plans of all
+tasks and of the free starts, and writes each variant's plan strips as one
 picture (a row a task) under --out.
 
     python benchmarks/arm_first_plans.py --store DIR [--tasks 14] [--first 0] [--out DIR] [--frames ID]
@@ -31,7 +32,7 @@ from stages.data.images import display_size, resize, save_png, strip
 from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
 from stages.domains.arm.domain import is_held
-from stages.domains.arm.scores import check_plan
+from stages.domains.arm.scores import check_plan, check_plan_within
 from stages.planning.memory_planner import memory_planner
 from stages.planning.planner import GraphPlanner, make_planner
 from stages.planning.task_graph import graph_for_task
@@ -97,12 +98,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     for text in args.variant or [""]:
         planner = planner_of(store, models, settings_of(parse_variant(text), args.preset))
-        feasible, rows = [], []
+        feasible, within, rows = [], [], []
         size = planner.graph.images.shape[1]
         for _, start, goal in rendered:
             plan = planner.plan(resize(start, size), resize(goal, size))
             check = check_plan(plan.images)
             feasible.append(check.feasible)
+            within.append(check_plan_within(plan.images).feasible)
             if args.why and check.problems:
                 index = indices[len(feasible) - 1]
                 print(f"  task {index}, {len(plan.nodes)} images: {'; '.join(check.problems)}")
@@ -114,7 +116,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         name = text.replace(",", "_").replace("=", "-") or "today"
         save_png(args.out / f"{name}.png", sheet)
         marks = "".join("F" if f else "." for f in feasible)
-        print(f"{text or 'today':60s} feasible {ok}/{len(tasks)}, free starts {ok_free}/{sum(free)}  {marks}")
+        line = f"feasible {ok}/{len(tasks)}, free starts {ok_free}/{sum(free)}  {marks}"
+        print(f"{text or 'today':60s} {line}  (edges of up to 10 steps: {sum(within)}/{len(tasks)})")
     return 0
 
 

@@ -323,9 +323,9 @@ def test_arm_first_plans_counts_each_variants_feasible_plans_and_draws_them(
     first_plans = script("benchmarks", "arm_first_plans")
     argv = ["--store", str(arm_store.root), "--tasks", "2", "--preset", "tiny", "--out", str(tmp_path)]
     assert first_plans.main([*argv, "--variant", "", "--variant", "memory=1,join_k=4"]) == 0
-    rows = re.findall(
-        r"^(\S+) +feasible (\d)/2, free starts (\d)/1  ([F.]{2})$", capsys.readouterr().out, re.M
-    )
+    out = capsys.readouterr().out
+    line = r"^(\S+) +feasible (\d)/2, free starts (\d)/1  ([F.]{2})  \(edges of up to 10 steps: \d/2\)$"
+    rows = re.findall(line, out, re.M)
     assert [row[0] for row in rows] == ["today", "memory=1,join_k=4"]
     for _, feasible, free, marks in rows:
         assert int(feasible) == marks.count("F") and int(free) == (marks[0] == "F")

@@ -195,3 +195,52 @@ def agent_pixel(image: np.ndarray) -> np.ndarray | None:
     """(row, col) pixel centre of the block's green pixels in a uint8 (h, w, 3) image; None where
     none show."""
     return _centroid(green_mask(image))
+
+
+EDGE_STEPS = 10
+"""Data steps an edge of the graph may stand for: the energy model's positives lie 1 to 10 steps ahead."""
+
+
+def check_plan_within(images: np.ndarray, steps: int = EDGE_STEPS, step: float = 0.03) -> PlanCheck:
+    """Feasibility of a plan whose every edge may stand for up to ``steps`` actions of ``step`` metres:
+    between consecutive images the hand may reach a free block, grasp it and carry it, if the straight
+    way there and on fits within the edge's travel and misses the wall; a block still may not move with no
+    hand near it at the end, nor a held block be let go (the arm has no release)."""
+    sightings = [locate(image) for image in images]
+    problems = [
+        f"image {index}: the {'block' if sightings[index].block is None else 'gripper'} is not visible"
+        for index in (0, len(sightings) - 1)
+        if not _complete(sightings[index])
+    ]
+    if not problems:
+        seen = [index for index, sighting in enumerate(sightings) if _complete(sighting)]
+        held = sightings[0].held
+        for a, b in zip(seen, seen[1:], strict=False):
+            where, before, after = f"images {a}-{b}", sightings[a], sightings[b]
+            found, held = _edge_problems(where, before, after, held, steps * step)
+            problems += found
+    return PlanCheck(not problems, False, problems, sightings)
+
+
+def _edge_problems(
+    where: str, before: Sighting, after: Sighting, held: bool, travel: float
+) -> tuple[list[str], bool]:
+    """What no ``travel`` metres of hand movement can do between two seen images, and whether the block is
+    held after them."""
+    assert before.block is not None and before.hand is not None
+    assert after.block is not None and after.hand is not None
+    slack = tolerance(MOVE_TOLERANCE, before.size)
+    moved = float(np.hypot(*(after.block - before.block))) > slack
+    way = [before.hand, after.hand] if held or not moved else [before.hand, before.block, after.block]
+    legs = list(zip(way, way[1:], strict=False))
+    problems = []
+    if any(geometry.through_wall(a, b) for a, b in legs):
+        problems.append(f"{where}: the way passes through the wall")
+    if sum(float(np.hypot(*(b - a))) for a, b in legs) > travel + 2 * slack:
+        problems.append(f"{where}: longer than the edge's {travel:.2f} m of hand travel")
+    if held and after.apart:
+        problems.append(f"{where}: the block is let go")
+    if moved and not held and not after.held:
+        problems.append(f"{where}: the block moves with no hand at it")
+    now_held = (held and not after.apart) or after.held
+    return problems, now_held

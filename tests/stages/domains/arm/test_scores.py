@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from stages.domains.arm.domain import ArmDomain
-from stages.domains.arm.scores import check_plan, locate, pixel_to_table, score_plan, table_to_pixel
+from stages.domains.arm.scores import (
+    check_plan,
+    check_plan_within,
+    locate,
+    pixel_to_table,
+    score_plan,
+    table_to_pixel,
+)
 from tests.helpers import NO_CONTEXT, render_states
 
 
@@ -75,3 +82,16 @@ def test_a_block_moving_on_its_own_or_let_go_is_not_feasible(arm: ArmDomain) -> 
     let_go = [_held(0.1, 0.42), [0.3, 0.45, 0.1, 0.42]]
     result = check_plan(_render(arm, let_go))
     assert result.problems == ["images 0-1: the block is let go"]
+
+
+def test_an_edge_may_stand_for_a_reach_grasp_and_carry_within_its_travel(arm: ArmDomain) -> None:
+    reach_and_carry = [[0.0, 0.4, -0.1, 0.42], _held(-0.2, 0.45)]
+    images = _render(arm, reach_and_carry)
+    assert check_plan(images).problems == ["images 0-1: the block moves without being held"]
+    assert check_plan_within(images).feasible, "10 cm to the block and 10 cm on fit in 30 cm"
+    too_far = check_plan_within(images, steps=2)
+    assert not too_far.feasible and "longer than the edge's 0.06 m" in too_far.problems[0]
+    sliding = check_plan_within(_render(arm, [[0.3, 0.4, -0.1, 0.42], [0.3, 0.45, 0.1, 0.42]]))
+    assert "images 0-1: the block moves with no hand at it" in sliding.problems
+    across = check_plan_within(_render(arm, [_held(-0.2, 0.45), _held(-0.2, 0.75)]))
+    assert "images 0-1: the way passes through the wall" in across.problems
