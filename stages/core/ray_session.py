@@ -4,6 +4,7 @@ on this machine when no cluster is named, and kept off stdout, which holds the c
 from __future__ import annotations
 
 import os
+import socket
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager, redirect_stdout
@@ -14,6 +15,8 @@ from artifacts.errors import HtmError
 EXECUTORS = ("local", "ray")
 RETRIES = 2
 """Times a Ray task is run again after its worker died."""
+PROBE_SECONDS = 5.0
+"""How long a named cluster's head may take to accept a connection before it counts as not there."""
 
 
 def check_executor(executor: str) -> None:
@@ -38,12 +41,44 @@ def ray_session(address: str | None) -> Iterator[Any]:
     with redirect_stdout(sys.stderr):
         if started_here:
             address = address or os.environ.get("RAY_ADDRESS")
-            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            if address:
+                check_reachable(address)
+            try:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
+            except ConnectionError as error:
+                raise HtmError(f"no Ray cluster at {address}: {error}; {START_HINT}") from None
         try:
             yield ray
         finally:
             if started_here:
                 ray.shutdown()
+
+
+START_HINT = (
+    "start one with `ray start --head` on its head node, or leave out --address to run on this machine"
+)
+
+
+def head_of(address: str) -> tuple[str, int] | None:
+    """(host, port) of a `host:port` or `ray://host:port` address; None for `auto` or `local`."""
+    bare = address.removeprefix("ray://")
+    host, _, port = bare.rpartition(":")
+    if not host or not port.isdigit():
+        return None
+    return host.strip("[]"), int(port)
+
+
+def check_reachable(address: str) -> None:
+    """One line (HtmError) when nothing accepts connections at a named cluster's head, instead of Ray's
+    retries, which go on for minutes."""
+    head = head_of(address)
+    if head is None:
+        return
+    try:
+        socket.create_connection(head, timeout=PROBE_SECONDS).close()
+    except OSError as error:
+        reason = error.strerror or type(error).__name__
+        raise HtmError(f"no Ray cluster answers at {address} ({reason}); {START_HINT}") from None
 
 
 def cluster_cpus(ray: Any) -> int:
