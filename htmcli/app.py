@@ -11,6 +11,7 @@ import typer
 from artifacts.errors import HtmError
 from htmcli import data, doctor, evaluation, inspect, maintenance, planning, sweep, train
 from stages.core.runner import is_disk_full
+from stages.training.stop import Stopped
 
 app = typer.Typer(
     name="htm",
@@ -55,6 +56,9 @@ def main() -> None:
     debug = os.environ.get("HTM_DEBUG") == "1"
     try:
         app()
+    except Stopped as exc:
+        print(f"htm: {exc}", file=sys.stderr)
+        sys.exit(exc.exit_code)
     except HtmError as exc:
         if debug:
             raise

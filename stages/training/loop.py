@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,6 +19,7 @@ from stages.core import progress
 from stages.core.precision import autocast
 from stages.core.runner import Work
 from stages.training import distributed
+from stages.training.stop import Stopped, stop_signals
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -45,6 +47,12 @@ def _save(path: Path, state: dict) -> None:
     tmp = path.with_suffix(".tmp")
     torch.save(state, tmp)
     os.replace(tmp, path)
+
+
+def _stopped(signum: int, label: str, epoch: int, batch: int, epochs: int, batches: int) -> Stopped:
+    name = signal.Signals(signum).name
+    place = f"epoch {epoch} of {epochs}" + (f", update {batch} of {batches}" if batch else "")
+    return Stopped(signum, f"{label}: stopped by {name} after {place}; the rerun resumes there")
 
 
 def train(
@@ -81,7 +89,7 @@ def train(
     result = TrainResult()
     work_dir.mkdir(parents=True, exist_ok=True)
     checkpoint = work_dir / CHECKPOINT
-    start_epoch = 0
+    start_epoch, start_batch, start_running = 0, 0, 0.0
     started = time.perf_counter()
     if checkpoint.exists():
         state = torch.load(checkpoint, weights_only=True)
@@ -90,17 +98,39 @@ def train(
         rng.bit_generator.state = state["numpy_rng"]
         torch.set_rng_state(state["torch_rng"])
         start_epoch = state["epoch"]
+        start_batch, start_running = int(state.get("batch", 0)), float(state.get("running", 0.0))
         result.epoch_losses = list(state["losses"])
         result.resumed_from_epoch = start_epoch
         result.earlier_seconds = float(state.get("seconds", 0.0))
-        progress.log(f"{label}: resumed from epoch {start_epoch} of {epochs}")
+        place = f"epoch {start_epoch} of {epochs}" + (f", update {start_batch}" if start_batch else "")
+        progress.log(f"{label}: resumed from {place}")
     total = epochs * batches_per_epoch
     parallel = distributed.parallel_step(model, step)
     model.train()
-    with progress.bar(f"{label}", total - start_epoch * batches_per_epoch) as advance:
+
+    def save(epoch: int, batch: int, running: float) -> None:
+        """The place after `batch` updates of `epoch` (0-based; a whole epoch: `epoch + 1`, batch 0)."""
+        _save(
+            checkpoint,
+            {
+                "epoch": epoch,
+                "batch": batch,
+                "running": running,
+                "model": model.state_dict(),
+                "optimizer": optimizer.state_dict(),
+                "numpy_rng": rng.bit_generator.state,
+                "torch_rng": torch.get_rng_state(),
+                "losses": result.epoch_losses,
+                "seconds": result.earlier_seconds + time.perf_counter() - started,
+            },
+        )
+
+    done = start_epoch * batches_per_epoch + start_batch
+    with progress.bar(f"{label}", total - done) as advance, stop_signals() as stop:
         for epoch in range(start_epoch, epochs):
-            running = 0.0
-            for batch in range(batches_per_epoch):
+            first = start_batch if epoch == start_epoch else 0
+            running = start_running if epoch == start_epoch else 0.0
+            for batch in range(first, batches_per_epoch):
                 if before_update is not None:
                     before_update(epoch * batches_per_epoch + batch)
                 optimizer.zero_grad(set_to_none=True)
@@ -111,21 +141,15 @@ def train(
                 loss = distributed.mean_over_processes(loss_tensor)
                 running += loss
                 advance(epoch=f"{epoch + 1}/{epochs}", loss=f"{loss:.3g}")
+                if stop.received and batch + 1 < batches_per_epoch:
+                    if not distributed.is_follower():
+                        save(epoch, batch + 1, running)
+                    raise _stopped(stop.received, label, epoch, batch + 1, epochs, batches_per_epoch)
             result.epoch_losses.append(running / batches_per_epoch)
-            if distributed.is_follower():
-                continue
-            _save(
-                checkpoint,
-                {
-                    "epoch": epoch + 1,
-                    "model": model.state_dict(),
-                    "optimizer": optimizer.state_dict(),
-                    "numpy_rng": rng.bit_generator.state,
-                    "torch_rng": torch.get_rng_state(),
-                    "losses": result.epoch_losses,
-                    "seconds": result.earlier_seconds + time.perf_counter() - started,
-                },
-            )
+            if not distributed.is_follower():
+                save(epoch + 1, 0, 0.0)
+            if stop.received and epoch + 1 < epochs:
+                raise _stopped(stop.received, label, epoch + 1, 0, epochs, batches_per_epoch)
     if before_update is not None:
         before_update(total - 1)
     model.eval()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -98,6 +99,34 @@ def test_a_killed_stage_leaves_a_verifiable_store_and_resumes(stage: str, tiny_p
     assert Path(json.loads(rerun.stdout)["artifact"]).exists()
     assert htm_in_process("verify", store=store).returncode == 0
     assert not list(store.glob("*/*.partial"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_stopped_training_says_where_it_stopped_and_the_rerun_resumes_there(
+    signum: int, tiny_pipeline, tmp_path
+) -> None:
+    store = tiny_pipeline.copy_store(tmp_path / "s").root
+    args = ["train-inverse", "--dataset", tiny_pipeline.dataset.id, "--preset", "tiny", "--seed", "2"]
+    args += ["--epochs", "40", "--batches-per-epoch", "8"]
+    cmd = [sys.executable, "-m", "htmcli", *args, "--store", str(store)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list(store.glob(".work/*/checkpoint.pt")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signum, err
+    line = err.strip().splitlines()[-1]
+    name = signal.Signals(signum).name
+    place = r"after epoch \d+ of 40(, update \d of 8)?"
+    assert re.fullmatch(rf"htm: train-inverse: stopped by {name} {place}; the rerun resumes there", line), (
+        line
+    )
+    rerun = htm(*args, "--json", store=store)
+    assert rerun.returncode == 0, rerun.stderr
+    assert json.loads(rerun.stdout)["resumed"] is True
+    assert "train-inverse: resumed from epoch" in rerun.stderr
 
 
 @pytest.mark.slow
