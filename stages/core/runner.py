@@ -106,8 +106,14 @@ def run_stage(
     return StageOutcome(info, cached=False, resumed=work.resumed, seconds=time.perf_counter() - started)
 
 
+FULL_ERRNOS = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+"""No space left, a file over the size limit (RLIMIT_FSIZE), a quota used up."""
+FULL_MESSAGES = ("No space left on device", "File too large", "Disk quota exceeded")
+"""The same as HDF5 reports them, without an errno."""
+
+
 def is_disk_full(exc: OSError) -> bool:
-    return exc.errno == errno.ENOSPC or "No space left on device" in str(exc)
+    return exc.errno in FULL_ERRNOS or any(message in str(exc) for message in FULL_MESSAGES)
 
 
 @contextmanager

@@ -86,8 +86,12 @@ def context_file(work_dir: Path, index: int) -> Path:
 def save_context(path: Path, data: ContextData) -> None:
     # The writer's pid in the name: a worker orphaned by a killed collect may still be saving this context.
     tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-    np.savez(tmp, **vars(data))
-    os.replace(tmp, path)
+    try:
+        np.savez(tmp, **vars(data))
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def load_member(files: list[Path], name: str, index: int) -> np.ndarray:

@@ -45,8 +45,12 @@ def choose_device(name: str) -> torch.device:
 
 def _save(path: Path, state: dict) -> None:
     tmp = path.with_suffix(".tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
+    try:
+        torch.save(state, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _stopped(signum: int, label: str, epoch: int, batch: int, epochs: int, batches: int) -> Stopped:
