@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import sys
 from collections.abc import Callable
@@ -78,4 +79,10 @@ def unexpected_error_line(exc: Exception) -> str:
     if isinstance(exc, OSError) and is_disk_full(exc):
         where = f" writing {exc.filename}" if exc.filename else ""
         return f"the disk is full{where}; free space and run the command again"
+    if isinstance(exc, OSError) and exc.errno == errno.EROFS:
+        return (
+            f"{exc.filename or 'the store'} is on a read-only file system, and this command must write to "
+            "the store; pass --store DIR on a writable disk (ls, show, verify and fully cached stages work "
+            "as they are)"
+        )
     return f"{type(exc).__name__}: {exc} (rerun with HTM_DEBUG=1 for the traceback)"

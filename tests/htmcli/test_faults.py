@@ -1,7 +1,9 @@
-"""Faults a user meets: a disk that fills while a stage writes (a file-size limit stands for it)."""
+"""Faults a user meets: a disk that fills while a stage writes (a file-size limit stands for it), a store
+on a read-only file system."""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import resource
@@ -10,6 +12,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+from htmcli.app import unexpected_error_line
 from tests.helpers import assert_one_line_error, htm, htm_in_process
 
 COLLECT = ["collect", "--domain", "wall", "--preset", "tiny", "--workers", "1"]
@@ -40,3 +45,47 @@ def test_a_full_disk_leaves_no_partial_file_and_the_rerun_after_freeing_space_fi
     assert rerun.returncode == 0, rerun.stderr
     assert Path(json.loads(rerun.stdout)["artifact"]).exists()
     assert htm_in_process("verify", store=store).returncode == 0
+
+
+def read_only_copy(source: Path, mount_point: Path) -> bool:
+    """Bind-mount ``source`` read-only at ``mount_point`` (False where this machine does not allow it)."""
+    mount_point.mkdir()
+    bound = subprocess.run(["mount", "--bind", str(source), str(mount_point)], capture_output=True)
+    if bound.returncode != 0:
+        return False
+    readonly = subprocess.run(["mount", "-o", "remount,bind,ro", str(mount_point)], capture_output=True)
+    if readonly.returncode != 0:
+        subprocess.run(["umount", str(mount_point)], capture_output=True)
+        return False
+    return True
+
+
+def test_a_read_only_store_reads_and_serves_cached_stages_and_refuses_writes_in_one_line(
+    tmp_path: Path,
+) -> None:
+    source = tmp_path / "store"
+    made = htm(*COLLECT, "--json", store=source)
+    assert made.returncode == 0, made.stderr
+    dataset = json.loads(made.stdout)["id"]
+    mounted = tmp_path / "ro"
+    if not read_only_copy(source, mounted):
+        pytest.skip("this machine does not allow a read-only bind mount")
+    try:
+        for args in (["ls"], ["verify"], ["show", dataset]):
+            result = htm_in_process(*args, store=mounted)
+            assert result.returncode == 0, (args, result.stderr)
+        cached = htm(*COLLECT, "--json", store=mounted)
+        assert cached.returncode == 0 and json.loads(cached.stdout)["cached"] is True, cached.stderr
+        refused = htm(*COLLECT, "--seed", "5", store=mounted)
+        assert_one_line_error(
+            refused, "is on a read-only file system, and this command must write to the store"
+        )
+    finally:
+        subprocess.run(["umount", str(mounted)], capture_output=True)
+
+
+def test_the_read_only_line_names_the_path() -> None:
+    line = unexpected_error_line(
+        OSError(errno.EROFS, "Read-only file system", "/data/store/.work/store.lock")
+    )
+    assert line.startswith("/data/store/.work/store.lock is on a read-only file system")
