@@ -332,6 +332,20 @@ def test_arm_first_plans_counts_each_variants_feasible_plans_and_draws_them(
     assert sorted(p.name for p in tmp_path.glob("*.png")) == ["memory-1_join_k-4.png", "today.png"]
 
 
+@pytest.mark.slow
+def test_plan_soak_plans_from_several_processes_against_one_store(
+    tiny_pipeline, tmp_path: Path, capsys
+) -> None:
+    plan_soak = script("benchmarks", "plan_soak")
+    store = tiny_pipeline.copy_store(tmp_path / "store").root
+    argv = ["--store", str(store), "--processes", "2", "--calls", "6", "--contexts", "2"]
+    assert plan_soak.main(argv) == 0
+    out = capsys.readouterr().out
+    assert "6 plan calls, 2 at a time, 2 contexts" in out and "exit codes: {0: 6}" in out
+    assert "nodes and graph artifacts written: 4, each [1] time(s)" in out, out
+    assert re.search(r"^verify: \d+ artifacts, 0 damaged; lock owners or partial files left: 0$", out, re.M)
+
+
 def test_memory_graph_times_a_plan_beside_the_dense_planner(capsys) -> None:
     memory_graph = script("benchmarks", "memory_graph")
     assert memory_graph.main(["--frames", "510", "--candidates", "0", "--plans", "2"]) == 0
