@@ -332,7 +332,7 @@ def test_arm_first_plans_counts_each_variants_feasible_plans_and_draws_them(
     assert sorted(p.name for p in tmp_path.glob("*.png")) == ["memory-1_join_k-4.png", "today.png"]
 
 
-@pytest.mark.slow
+@pytest.mark.benchmark_script
 def test_plan_soak_plans_from_several_processes_against_one_store(
     tiny_pipeline, tmp_path: Path, capsys
 ) -> None:

@@ -102,10 +102,10 @@ def test_a_killed_stage_leaves_a_verifiable_store_and_resumes(stage: str, tiny_p
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
 def test_a_stopped_training_says_where_it_stopped_and_the_rerun_resumes_there(
-    signum: int, tiny_pipeline, tmp_path
+    tiny_pipeline, tmp_path
 ) -> None:
+    signum = signal.SIGTERM  # SIGINT takes the same path (tests/stages/training/test_loop.py)
     store = tiny_pipeline.copy_store(tmp_path / "s").root
     args = ["train-inverse", "--dataset", tiny_pipeline.dataset.id, "--preset", "tiny", "--seed", "2"]
     args += ["--epochs", "40", "--batches-per-epoch", "8"]
