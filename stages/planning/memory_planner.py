@@ -103,7 +103,19 @@ class MemoryPlanner:
         start_log_p[avoid], to_goal[avoid] = -np.inf, -np.inf
         start_to = self._joined(start_log_p, self._to(z_start))
         goal_from = self._joined(to_goal, from_goal_log_p)
-        return Joins(start_to, start_log_p[start_to], goal_from, to_goal[goal_from], direct - start_norm)
+        to_goal_raw = (
+            (self.zw[torch.from_numpy(goal_from).to(self.device)] @ z_goal.float()).double().cpu().numpy()
+        )
+        return Joins(
+            start_to,
+            start_log_p[start_to],
+            goal_from,
+            to_goal[goal_from],
+            direct - start_norm,
+            from_start[start_to],
+            to_goal_raw,
+            direct,
+        )
 
     @torch.no_grad()
     def plan(self, start: np.ndarray, goal: np.ndarray, avoid: Collection[int] = ()) -> VisualPlan:
@@ -163,7 +175,7 @@ def memory_planner(
     if settings.execute.refine_nodes or settings.execute.task_nodes:
         raise HtmError("a memory graph holds every frame already; leave out --refine-nodes and --task-nodes")
     if settings.graph.weight not in MEMORY_WEIGHTS:
-        raise HtmError(f"a memory graph weighs edges by {' or '.join(MEMORY_WEIGHTS)}; pass --weight density")
+        raise HtmError(f"a memory graph weighs edges by {', '.join(MEMORY_WEIGHTS)}; pass --weight density")
     built = build_memory(store, models.frames, models.connectivity, settings.graph, device)
     model = load_connectivity(models.connectivity, device)
     memory = Memory.read(built.info)

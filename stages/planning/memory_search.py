@@ -4,6 +4,7 @@ Dijkstra. Memory is O(edges); nothing is ever N x N."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,7 +14,7 @@ from scipy.sparse.csgraph import breadth_first_order, dijkstra
 from stages.planning.memory_edges import MemoryEdges
 from stages.planning.search import Path
 
-MEMORY_WEIGHTS = ("density", "binary")
+MEMORY_WEIGHTS = ("density", "energy", "binary")
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,19 @@ class Joins:
     goal_log_p: np.ndarray
     direct_log_p: float
     """log p(start -> goal)."""
+    start_log_f: np.ndarray
+    """The raw scores log f of the start's edges (the `energy` weight's), and below of the goal's."""
+    goal_log_f: np.ndarray
+    direct_log_f: float
+
+    def without(self, goal_ok: np.ndarray) -> Joins:
+        """The joins with only the goal's edges from the frames marked in ``goal_ok``."""
+        return dataclasses.replace(
+            self,
+            goal_from=self.goal_from[goal_ok],
+            goal_log_p=self.goal_log_p[goal_ok],
+            goal_log_f=self.goal_log_f[goal_ok],
+        )
 
 
 @dataclass(frozen=True)
@@ -35,6 +49,8 @@ class SparseGraph:
     indptr: np.ndarray
     indices: np.ndarray
     log_p: np.ndarray
+    log_f: np.ndarray
+    """The raw score log f = log p + the source frame's normaliser (the `energy` weight's)."""
     fixed: np.ndarray
     """True for the data's own steps: feasible because they happened, never pruned."""
     sorted_scores: np.ndarray
@@ -61,19 +77,21 @@ class SparseGraph:
         src, dst, log_p, fixed = src[first], dst[first], log_p[first].astype(np.float64), fixed[first]
         indptr = np.zeros(n + 1, np.int64)
         np.cumsum(np.bincount(src, minlength=n), out=indptr[1:])
-        return cls(indptr, dst.astype(np.int64), log_p, fixed, np.sort(log_p[~fixed]))
+        log_f = log_p + edges.normaliser[src]
+        return cls(indptr, dst.astype(np.int64), log_p, log_f, fixed, np.sort(log_p[~fixed]))
 
-    def with_start(self, joins: Joins) -> tuple[csr_matrix, np.ndarray, np.ndarray]:
-        """The (n + 1) x (n + 1) pattern with the start as row n (data: each entry's position), and every
-        entry's log p and fixedness."""
+    def with_start(self, joins: Joins) -> tuple[csr_matrix, np.ndarray, np.ndarray, np.ndarray]:
+        """The (n + 1) x (n + 1) pattern with the start as row n, and every entry's log p, log f and
+        fixedness."""
         n = self.size
         order = np.argsort(joins.start_to)
         indptr = np.append(self.indptr, self.indptr[-1] + len(order))
         indices = np.concatenate([self.indices, joins.start_to[order]])
         log_p = np.concatenate([self.log_p, joins.start_log_p[order]])
+        log_f = np.concatenate([self.log_f, joins.start_log_f[order]])
         fixed = np.concatenate([self.fixed, np.zeros(len(order), bool)])
         pattern = csr_matrix((np.ones(len(indices)), indices, indptr), shape=(n + 1, n + 1))
-        return pattern, log_p, fixed
+        return pattern, log_p, log_f, fixed
 
 
 def _kept(pattern: csr_matrix, keep: np.ndarray, values: np.ndarray) -> csr_matrix:
@@ -123,11 +141,15 @@ def connecting_threshold(
     return float(scores[lo])
 
 
-def edge_costs(log_p: np.ndarray, weight: str, power: float) -> np.ndarray:
+def edge_costs(log_p: np.ndarray, log_f: np.ndarray, weight: str, power: float, top: float) -> np.ndarray:
+    """Each edge's cost: `density` 1 / p, `energy` 1 / f relative to the largest f (``top`` its log),
+    `binary` 1; raised to ``power``."""
     if weight == "binary":
         costs = np.ones_like(log_p)
     elif weight == "density":
         costs = np.exp(-np.minimum(log_p, 0.0))
+    elif weight == "energy":
+        costs = np.exp(-np.clip(log_f - top, -80.0, 0.0))
     else:
         raise ValueError(f"a memory graph weighs edges by {' or '.join(MEMORY_WEIGHTS)}, not {weight!r}")
     return costs if power == 1.0 else costs**power
@@ -147,30 +169,24 @@ def memory_path(
     bottleneck unless they are the data's own steps."""
     n = graph.size
     start, goal = n, n + 1
-    pattern, log_p, fixed = graph.with_start(joins)
+    pattern, log_p, log_f, fixed = graph.with_start(joins)
     blocked = np.append(avoided, False)
     rows = np.repeat(np.arange(n + 1), np.diff(pattern.indptr))
     usable = ~(blocked[rows] | blocked[pattern.indices])
-    goal_ok = ~avoided[joins.goal_from]
-    joins = Joins(
-        joins.start_to,
-        joins.start_log_p,
-        joins.goal_from[goal_ok],
-        joins.goal_log_p[goal_ok],
-        joins.direct_log_p,
-    )
+    joins = joins.without(~avoided[joins.goal_from])
     threshold = -np.inf
     if prune:
         threshold = connecting_threshold(graph, pattern, log_p, fixed, usable, joins) + float(np.log(slack))
     keep = usable & np.isfinite(log_p) & (fixed | (log_p >= threshold))
-    costs = edge_costs(log_p, weight, power)
+    top = float(max(log_f.max(initial=-np.inf), joins.goal_log_f.max(initial=-np.inf), joins.direct_log_f))
+    costs = edge_costs(log_p, log_f, weight, power, top)
     distances, predecessors = dijkstra(
         _kept(pattern, keep, costs), directed=True, indices=start, return_predecessors=True
     )
     into = np.isfinite(joins.goal_log_p) & (joins.goal_log_p >= threshold)
-    via, via_log_p = joins.goal_from[into], joins.goal_log_p[into]
-    totals = distances[via] + edge_costs(via_log_p, weight, power)
-    direct = edge_costs(np.array([joins.direct_log_p]), weight, power)[0]
+    via, via_log_p, via_log_f = joins.goal_from[into], joins.goal_log_p[into], joins.goal_log_f[into]
+    totals = distances[via] + edge_costs(via_log_p, via_log_f, weight, power, top)
+    direct = edge_costs(np.array([joins.direct_log_p]), np.array([joins.direct_log_f]), weight, power, top)[0]
     best = int(np.argmin(totals)) if len(totals) else -1
     if joins.direct_log_p >= threshold and (best < 0 or direct <= totals[best]):
         return Path([start, goal], float(direct), float(threshold))

@@ -29,10 +29,14 @@ def joins(
     goal_log_p: list[float],
     direct: float = -np.inf,
 ) -> Joins:
+    """The ends' joins; the frames' normalisers are 0 here, so their raw scores are their log p."""
     return Joins(
         np.array(start_to),
         np.array(start_log_p, float),
         np.array(goal_from),
+        np.array(goal_log_p, float),
+        direct,
+        np.array(start_log_p, float),
         np.array(goal_log_p, float),
         direct,
     )
@@ -91,7 +95,7 @@ def test_threshold_and_path_match_the_dense_search_without_steps() -> None:
     dense[n, ends.start_to] = ends.start_log_p
     dense[ends.goal_from, n + 1] = ends.goal_log_p
     graph = SparseGraph.of(memory)
-    pattern, all_log_p, fixed = graph.with_start(ends)
+    pattern, all_log_p, _, fixed = graph.with_start(ends)
     usable = np.ones(len(all_log_p), bool)
     assert connecting_threshold(graph, pattern, all_log_p, fixed, usable, ends) == pytest.approx(
         dense_threshold(dense, n, n + 1)
@@ -101,3 +105,8 @@ def test_threshold_and_path_match_the_dense_search_without_steps() -> None:
     distances = dijkstra(csr_matrix(weights), directed=True, indices=n)
     assert path.cost == pytest.approx(distances[n + 1])
     assert path.nodes[0] == n and path.nodes[-1] == n + 1
+    energy = memory_path(graph, ends, np.zeros(n, bool), weight="energy", prune=False)
+    relative = np.where(
+        np.isfinite(dense), np.exp(-np.clip(dense - dense[np.isfinite(dense)].max(), -80, 0)), 0.0
+    )
+    assert energy.cost == pytest.approx(dijkstra(csr_matrix(relative), directed=True, indices=n)[n + 1])
