@@ -7,7 +7,14 @@ from typing import Any
 
 import numpy as np
 
-from stages.core.config import CollectConfig, CpcConfig, EvaluateConfig, GraphConfig, InverseConfig
+from stages.core.config import (
+    CollectConfig,
+    CpcConfig,
+    EvaluateConfig,
+    ExecuteConfig,
+    GraphConfig,
+    InverseConfig,
+)
 from stages.domains.base import DomainSpec
 
 GRASP_RADIUS = 0.04
@@ -67,6 +74,16 @@ _QUICK_INVERSE: dict[str, Any] = {"epochs": 20, "encoder": "keypoints"}
 """The keypoint encoder's inverse model reached the goal in 19 of 42 tasks over three seeds, against 13 with
 stride-2 convolutions and the same plans (docs/experiments/2026-12-21-keypoint-encoder-full-length.md)."""
 
+_QUICK_MEMORY: dict[str, Any] = {"reject_implausible": False, "memory": True, "memory_k": 32}
+"""Plans over a memory graph of every dataset frame (the data's own steps as edges, 32 shortcuts a frame)
+instead of 1,000 random frames: on seeds 0 and 1, 10 and 11 feasible first plans of 14 against 4 and 11
+(docs/experiments/2026-12-24-arm-memory-graph.md)."""
+
+_DENSE_PLAN_CONTROL: dict[str, Any] = {"lookahead": 10, "reach_margin": -1.0}
+"""A memory plan moves one data step at a time: the controller heads for the waypoint after the farthest of
+the next ten it already links to (margin -1: a little below the plan's own edges). With the memory graph,
+7 and 6 executions of 14 reached the goal on seeds 0 and 1, against 3 and 4 over random frames."""
+
 SPEC = DomainSpec(
     name="arm",
     action_dim=2,
@@ -93,7 +110,8 @@ SPEC = DomainSpec(
             CollectConfig: {"n_contexts": 1, "n_trajectories": 200, "trajectory_length": 50},
             CpcConfig: _QUICK_CPC,
             InverseConfig: _QUICK_INVERSE,
-            GraphConfig: {"reject_implausible": False},
+            GraphConfig: _QUICK_MEMORY,
+            ExecuteConfig: _DENSE_PLAN_CONTROL,
             EvaluateConfig: {"n_tasks": 14},
         },
         "paper": {
