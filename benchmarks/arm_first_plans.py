@@ -66,6 +66,7 @@ def planner_of(store: Store, models: Models, settings: PlanningSettings) -> Grap
     return make_planner(nodes.info, graph.info, models.connectivity, settings.plan, CPU)
 
 
+@torch.no_grad()
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--store", type=Path, required=True)
@@ -78,7 +79,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--preset", default="quick", help="the settings variants start from")
     parser.add_argument("--why", action="store_true", help="print what the check finds in each plan")
     args = parser.parse_args(argv)
-    torch.set_grad_enabled(False)
     store = Store(args.store)
     connectivity = store.resolve(args.connectivity, "connectivity", "arm")
     dataset = (

@@ -121,6 +121,7 @@ def dense_reference(plans: int) -> dict[str, float]:
     return {"frames": 1000, "plan_s_median": round(float(np.median(times)), 3), "peak_mb": round(peak_mb())}
 
 
+@torch.no_grad()
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, nargs="+", default=[51000, 500000])
@@ -131,7 +132,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--one", type=int, nargs=2, help=argparse.SUPPRESS)
     parser.add_argument("--dense", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    torch.set_grad_enabled(False)
     if args.one:
         print(json.dumps(one(args.one[0], args.one[1], args.plans)))
         return 0
