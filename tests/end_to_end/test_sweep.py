@@ -88,3 +88,34 @@ def test_a_tiny_sweep_gives_the_same_artifacts_on_every_executor(tiny_pipeline, 
     assert artifact_ids(ray.stdout) == artifact_ids(first.stdout)
     assert not json.loads(ray.stdout)["cells"]["arm seed 0"]["evaluate"]["cached"]
     assert htm_in_process("verify", store=on_ray).returncode == 0
+
+
+@pytest.mark.slow
+def test_two_sweeps_started_at_once_over_one_store_finish_with_the_artifacts_of_one(tmp_path: Path) -> None:
+    store = tmp_path / "store"
+    grid = [
+        "sweep",
+        "--domains",
+        "arm",
+        "--methods",
+        "htm",
+        "--seeds",
+        "0",
+        "--preset",
+        "tiny",
+        "--tasks",
+        "1",
+    ]
+    command = [sys.executable, "-m", "htmcli", *grid, "--json", "--store", str(store)]
+    runs = [
+        subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)
+    ]
+    outputs = [run.communicate(timeout=600) for run in runs]
+    assert [run.returncode for run in runs] == [0, 0], [err for _, err in outputs]
+    assert artifact_ids(outputs[0][0]) == artifact_ids(outputs[1][0])
+    written = [
+        line.split()[2] for _, err in outputs for line in err.splitlines() if line.split()[1:2] == ["wrote"]
+    ]
+    assert written and len(written) == len(set(written)), "each artifact computed once, by one of the two"
+    assert htm_in_process("verify", store=store).returncode == 0
+    assert not list(store.rglob("*.owner")) and not list(store.rglob("*.partial"))
