@@ -76,13 +76,13 @@ stride-2 convolutions and the same plans (docs/experiments/2026-12-21-keypoint-e
 
 _QUICK_MEMORY: dict[str, Any] = {"reject_implausible": False, "memory": True, "memory_k": 32}
 """Plans over a memory graph of every dataset frame (the data's own steps as edges, 32 shortcuts a frame)
-instead of 1,000 random frames: on seeds 0 and 1, 10 and 11 feasible first plans of 14 against 4 and 11
-(docs/experiments/2026-12-24-arm-memory-graph.md)."""
+instead of 1,000 random frames: on seeds 0, 1 and 2, 10, 11 and 10 feasible first plans of 14 against 4, 11
+and 7 (docs/experiments/2026-12-24-arm-memory-graph.md)."""
 
 _DENSE_PLAN_CONTROL: dict[str, Any] = {"lookahead": 10, "reach_margin": -1.0}
 """A memory plan moves one data step at a time: the controller heads for the waypoint after the farthest of
 the next ten it already links to (margin -1: a little below the plan's own edges). With the memory graph,
-7 and 6 executions of 14 reached the goal on seeds 0 and 1, against 3 and 4 over random frames."""
+7, 6 and 8 executions of 14 reached the goal on seeds 0, 1 and 2, against 3, 4 and 4 over random frames."""
 
 SPEC = DomainSpec(
     name="arm",
