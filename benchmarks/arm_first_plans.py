@@ -26,8 +26,6 @@ import torch
 
 from artifacts.store import Store
 from stages.core.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
-from stages.core.presets import preset_config
-from stages.core.specs import Models, PlanningSettings
 from stages.data.images import display_size, resize, save_png, strip
 from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
@@ -36,6 +34,8 @@ from stages.domains.arm.scores import check_plan, check_plan_within
 from stages.planning.memory_planner import memory_planner
 from stages.planning.planner import GraphPlanner, make_planner
 from stages.planning.task_graph import graph_for_task
+from stages.settings.presets import preset_config
+from stages.settings.specs import Models, PlanningSettings
 
 CPU = torch.device("cpu")
 

@@ -35,10 +35,10 @@ from stages.core.config import (
     encoder_channels,
 )
 from stages.core.params import from_params
-from stages.core.presets import preset_config
 from stages.nets.connectivity import Connectivity
 from stages.nets.factory import make_cvae
 from stages.nets.inverse import InverseModel
+from stages.settings.presets import preset_config
 
 TRAINING = {"train-cvae": CvaeConfig, "train-cpc": CpcConfig, "train-inverse": InverseConfig}
 

@@ -30,12 +30,12 @@ import torch
 
 from artifacts.h5io import create_images
 from stages.core.config import CpcConfig, GraphConfig, PlanConfig
-from stages.core.presets import preset_config
 from stages.nets.connectivity import Connectivity
 from stages.planning.build_memory import Memory
 from stages.planning.memory_edges import following_frames, memory_edges
 from stages.planning.memory_planner import MemoryPlanner
 from stages.planning.planner import Graph, Planner
+from stages.settings.presets import preset_config
 
 CPU = torch.device("cpu")
 STEPS = 51

@@ -42,7 +42,6 @@ from stages.core.config import (
     PlanConfig,
 )
 from stages.core.precision import PRECISIONS, prepare, resolve
-from stages.core.presets import preset_config
 from stages.data.images import resize
 from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
@@ -54,6 +53,7 @@ from stages.planning.build_graph import embed, plausible_nodes
 from stages.planning.hallucinate import draw_nodes
 from stages.planning.planner import Graph, Planner
 from stages.planning.refine import Refiner
+from stages.settings.presets import preset_config
 
 CPU = torch.device("cpu")
 T = TypeVar("T")

@@ -25,12 +25,12 @@ import torch
 
 from stages.core.config import CollectConfig, CpcConfig, CvaeConfig, HallucinateConfig, InverseConfig
 from stages.core.precision import autocast, cpu_has_fast_bf16, prepare
-from stages.core.presets import preset_config
 from stages.data.collect import _collect_contexts, default_workers
 from stages.data.datasets import Frames
 from stages.nets.connectivity import Connectivity
 from stages.nets.cvae import CVAE
 from stages.nets.inverse import InverseModel
+from stages.settings.presets import preset_config
 from stages.training.cpc_banks import Banks
 from stages.training.cpc_losses import cpc_step
 from stages.training.train_cvae import cvae_step

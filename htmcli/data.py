@@ -12,9 +12,9 @@ from htmcli.fields import Common, ConfigOption, Overrides, with_options
 from htmcli.options import AddressOpt, DomainOpt, ExecutorOpt, WorkersOpt
 from htmcli.session import checked_domain
 from stages.core.config import CollectConfig
-from stages.core.presets import preset_config
 from stages.data.tasks import SPLITS, held_out_task, write_task_dir
 from stages.domains import make_domain
+from stages.settings.presets import preset_config
 
 COLLECT_OPTIONS = (
     ConfigOption(CollectConfig, "n_contexts", 1, flag="--contexts"),

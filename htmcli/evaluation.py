@@ -32,9 +32,9 @@ from stages.core import progress
 from stages.core.config import EvaluateConfig
 from stages.core.field_help import field_help
 from stages.core.precision import resolve as resolve_precision
-from stages.core.presets import preset_config
 from stages.data.tasks import held_out_tasks, read_tasks, split_size
 from stages.evaluation.pipeline import Pipeline, cached_run, run_pipeline
+from stages.settings.presets import preset_config
 
 MethodsOpt = Annotated[
     str,

@@ -11,7 +11,7 @@ import typer
 from artifacts.errors import HtmError
 from stages.core.config import CvaeConfig
 from stages.core.field_help import field_help
-from stages.core.presets import PRESETS
+from stages.settings.presets import PRESETS
 
 N = TypeVar("N", int, float)
 

@@ -26,13 +26,13 @@ from stages.core.config import (
     PlanConfig,
 )
 from stages.core.precision import resolve as resolve_precision
-from stages.core.presets import preset_config
 from stages.core.runner import StageOutcome
-from stages.core.specs import Models, PlanningSettings
 from stages.data.images import contact_sheet, load_image, save_png
 from stages.data.tasks import read_tasks
 from stages.domains import domain_spec
 from stages.planning.search import WEIGHTS
+from stages.settings.presets import preset_config
+from stages.settings.specs import Models, PlanningSettings
 
 if TYPE_CHECKING:
     import torch

@@ -17,8 +17,8 @@ from stages.core.config import (
     MemoryConfig,
     VideoConfig,
 )
-from stages.core.presets import preset_config
 from stages.domains import domain_spec
+from stages.settings.presets import preset_config
 
 C = TypeVar("C")
 MEMORY_OPTIONS = config_options(MemoryConfig, memory_budget=0, rotate_every=1)

@@ -16,8 +16,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from artifacts.store import ArtifactInfo, Store  # noqa: E402
 from stages.core.config import CollectConfig, CpcConfig, CvaeConfig, InverseConfig
-from stages.core.presets import preset_config
 from stages.data.collect import collect
+from stages.settings.presets import preset_config
 from stages.training.train_cpc import train_cpc
 from stages.training.train_cvae import train_cvae
 from stages.training.train_inverse import train_inverse

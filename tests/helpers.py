@@ -18,10 +18,10 @@ import torch
 from artifacts.h5io import read_json_attr
 from stages.control.episode import Limits
 from stages.core.config import ExecuteConfig
-from stages.core.presets import preset_config
 from stages.data.tasks import Task, task_from_json
 from stages.domains import domain_spec, make_domain
 from stages.domains.obstacle import geometry as obstacle_geometry
+from stages.settings.presets import preset_config
 
 CPU = torch.device("cpu")
 

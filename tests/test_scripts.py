@@ -21,12 +21,12 @@ import torch
 
 from artifacts.store import Store
 from stages.core.config import CollectConfig, HallucinateConfig, InverseConfig
-from stages.core.presets import preset_config
-from stages.core.specs import Models, PlanningSettings
 from stages.data.tasks import held_out_tasks
 from stages.evaluation.evaluate import evaluate
 from stages.evaluation.pipeline import Pipeline, run_pipeline
 from stages.nets.cvae import CVAE
+from stages.settings.presets import preset_config
+from stages.settings.specs import Models, PlanningSettings
 
 REPO = Path(__file__).resolve().parents[1]
 CPU = torch.device("cpu")

@@ -15,19 +15,19 @@ from artifacts.store import ArtifactInfo, Store
 from stages.control.episode import Episode
 from stages.control.follower import Densify, run_episode
 from stages.control.loop import run_each
+from stages.control.metrics import aggregate
 from stages.core.runner import StageOutcome, Work, Writer, run_stage
-from stages.core.specs import Models, PlanningSettings, execute_spec
 from stages.data.images import display_size, save_png, save_video, strip
 from stages.data.tasks import Task, render_task, tasks_digest
 from stages.domains import domain_spec
 from stages.domains.base import Domain
-from stages.evaluation.metrics import aggregate
 from stages.nets.load import load_cvae, load_inverse
 from stages.planning.frame_pool import FramePool
 from stages.planning.memory_planner import MemoryPlanner, memory_planner
 from stages.planning.planner import GraphPlanner, Planner, make_planner
 from stages.planning.refine import NodeSource, Refiner
 from stages.planning.task_graph import graph_for_task, hallucination_images
+from stages.settings.specs import Models, PlanningSettings, execute_spec
 
 
 def run_tasks(

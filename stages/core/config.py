@@ -1,6 +1,6 @@
 """Typed configuration of every stage: one frozen dataclass per stage, its defaults the paper's.
 
-The presets (`stages.core.presets`) replace some of these values, per preset and per domain. Each field's
+The presets (`stages.settings.presets`) replace some of these values, per preset and per domain. Each field's
 docstring is the help text of its command-line option (`stages.core.field_help`)."""
 
 from __future__ import annotations

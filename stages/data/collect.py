@@ -20,7 +20,6 @@ from stages.core import progress
 from stages.core.config import CollectConfig
 from stages.core.runner import StageOutcome, Work, Writer, run_stage
 from stages.core.seeds import context_rng
-from stages.core.specs import collect_spec
 from stages.data.context_files import (
     context_data,
     context_file,
@@ -32,6 +31,7 @@ from stages.data.context_files import (
 )
 from stages.domains import domain_spec, make_domain
 from stages.domains.base import Domain, DomainSpec
+from stages.settings.specs import collect_spec
 
 
 def default_workers() -> int:

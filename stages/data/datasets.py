@@ -18,8 +18,8 @@ import torch
 
 from artifacts.h5io import read_json_attr
 from artifacts.store import ArtifactInfo
+from stages.core.window import Window
 from stages.data.images import resize
-from stages.data.window import Window
 from stages.nets.layers import to_tensor
 
 

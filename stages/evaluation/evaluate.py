@@ -16,15 +16,15 @@ from artifacts.h5io import write_array, write_json_attr
 from artifacts.store import ArtifactInfo, Store
 from stages.control.episode import Episode
 from stages.control.execute import write_episode, write_media
+from stages.control.metrics import aggregate, per_stratum
 from stages.core.runner import StageOutcome, StageSpec, Work, Writer, run_stage
-from stages.core.specs import Models, PlanningSettings, evaluate_spec
 from stages.data.images import save_gif, save_png, wrapped_strip
 from stages.data.tasks import Task, render_task, tasks_digest, tasks_to_json
 from stages.domains.pool import DomainPool
 from stages.evaluation.intervals import method_summary
-from stages.evaluation.metrics import aggregate, per_stratum
 from stages.evaluation.plan_map import agent_points, draw_plan_map
 from stages.methods import DEFAULT_METHODS, Method, MethodContext, get_method, refuse_unsupported
+from stages.settings.specs import Models, PlanningSettings, evaluate_spec
 
 GIF_FRAMES = 80
 OPTIONAL_MODELS = ("classifier", "video")

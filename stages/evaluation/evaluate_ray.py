@@ -13,9 +13,9 @@ from artifacts.store import ArtifactInfo, Store
 from stages.control.episode import Episode
 from stages.core import progress
 from stages.core.ray_session import RETRIES, chunks, cluster_cpus, ray_session
-from stages.core.specs import Models, PlanningSettings
 from stages.data.tasks import Task
 from stages.methods import Method, MethodContext
+from stages.settings.specs import Models, PlanningSettings
 
 
 def run_chunk(

@@ -22,9 +22,12 @@ from stages.core.config import (
     PlanConfig,
     VideoConfig,
 )
-from stages.core.presets import preset_config
 from stages.core.runner import StageOutcome
-from stages.core.specs import (
+from stages.core.window import Window, plan_window
+from stages.data.tasks import held_out_tasks, tasks_digest
+from stages.domains import domain_names, domain_spec
+from stages.settings.presets import preset_config
+from stages.settings.specs import (
     Models,
     PlanningSettings,
     collect_spec,
@@ -32,9 +35,6 @@ from stages.core.specs import (
     evaluate_spec,
     inverse_spec,
 )
-from stages.data.tasks import held_out_tasks, tasks_digest
-from stages.data.window import Window, plan_window
-from stages.domains import domain_names, domain_spec
 from stages.training.cvae_collapse import standing_cvae
 
 if TYPE_CHECKING:

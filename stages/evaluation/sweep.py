@@ -12,12 +12,12 @@ from typing import TYPE_CHECKING
 
 from artifacts.store import ArtifactInfo, Store
 from stages.core.config import ClassifierConfig, VideoConfig
-from stages.core.presets import preset_config
 from stages.core.runner import StageOutcome, StageSpec
-from stages.core.specs import Models, collect_spec, cpc_spec, cvae_spec, inverse_spec, video_spec
 from stages.data.tasks import Task, held_out_tasks
 from stages.evaluation.pipeline import Pipeline
 from stages.methods import Method, get_method, unsupported
+from stages.settings.presets import preset_config
+from stages.settings.specs import Models, collect_spec, cpc_spec, cvae_spec, inverse_spec, video_spec
 from stages.training.cvae_collapse import standing_cvae
 
 if TYPE_CHECKING:

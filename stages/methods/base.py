@@ -9,8 +9,8 @@ import torch
 
 from artifacts.store import Store
 from stages.control.episode import Episode
-from stages.core.specs import Models, PlanningSettings
 from stages.data.tasks import Task
+from stages.settings.specs import Models, PlanningSettings
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,6 @@ import torch
 from stages.control.episode import Episode, Limits, begin_episode, score_outcome
 from stages.control.loop import run_each
 from stages.core.config import ForesightConfig
-from stages.core.presets import preset_config
 from stages.data.images import resize
 from stages.data.tasks import Task
 from stages.domains.base import Domain
@@ -28,6 +27,7 @@ from stages.nets.load import load_model
 from stages.nets.video import VideoPredictor
 from stages.planning.cem import CemResult, cem
 from stages.planning.planner import VisualPlan
+from stages.settings.presets import preset_config
 
 NO_AGENT_DISTANCE = 2**0.5
 """Cost of a frame without any agent-coloured pixel: the largest distance within the image."""

@@ -12,13 +12,13 @@ import torch
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.core.config import GraphConfig, PlanConfig
-from stages.core.specs import Models, PlanningSettings
 from stages.nets.connectivity import Connectivity
 from stages.nets.load import load_connectivity
 from stages.planning.build_graph import embed
 from stages.planning.build_memory import Memory, build_memory, read_frames
 from stages.planning.memory_search import MEMORY_WEIGHTS, Joins, SparseGraph, memory_path
 from stages.planning.planner import VisualPlan
+from stages.settings.specs import Models, PlanningSettings
 
 FrameSource = Callable[[np.ndarray], np.ndarray]
 """uint8 (len(flat), h, w, 3): the frames at flat indices of the memory's grid, at the model's size."""

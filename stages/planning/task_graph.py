@@ -9,10 +9,10 @@ from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.core.config import GraphConfig, HallucinateConfig
 from stages.core.runner import StageOutcome
-from stages.core.specs import Models, PlanningSettings
 from stages.planning.build_graph import build_graph
 from stages.planning.frame_nodes import frame_nodes
 from stages.planning.hallucinate import hallucinate
+from stages.settings.specs import Models, PlanningSettings
 
 
 def prepare_graph(

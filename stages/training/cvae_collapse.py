@@ -8,8 +8,8 @@ from typing import Any
 
 from artifacts.store import ArtifactInfo, Store
 from stages.core.config import CvaeConfig
-from stages.core.specs import cvae_spec
-from stages.data.window import Window
+from stages.core.window import Window
+from stages.settings.specs import cvae_spec
 
 COLLAPSED_KL = 1.0
 """Held-out KL (nats per image, summed over the latent) below which the posterior has collapsed: the

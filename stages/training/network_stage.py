@@ -14,8 +14,8 @@ from artifacts.store import ArtifactInfo, Store
 from stages.core.config import NO_BUDGET, MemoryConfig
 from stages.core.precision import prepare, resolved
 from stages.core.runner import StageOutcome, StageSpec, Work, Writer
+from stages.core.window import Window, plan_window
 from stages.data.datasets import Frames, load_frames
-from stages.data.window import Window, plan_window
 from stages.training.loop import model_writer, train_stage
 from stages.training.parallel_stage import run_training_stage
 

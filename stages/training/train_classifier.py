@@ -19,11 +19,11 @@ from artifacts.store import ArtifactInfo, Store
 from stages.core import progress
 from stages.core.config import NO_BUDGET, ClassifierConfig, MemoryConfig
 from stages.core.runner import StageOutcome, StageSpec
-from stages.core.specs import classifier_spec
+from stages.core.window import Window
 from stages.data.datasets import Frames, float_images
-from stages.data.window import Window
 from stages.nets.connectivity import Connectivity
 from stages.nets.load import load_cvae
+from stages.settings.specs import classifier_spec
 from stages.training import distributed
 from stages.training.classifier_flat import RETRY_SEED_OFFSET, flat_problem
 from stages.training.network_stage import NetworkRecipe, train_network

@@ -9,12 +9,12 @@ from artifacts.store import ArtifactInfo, Store
 from stages.core.config import NO_BUDGET, CpcConfig, MemoryConfig, encoder_channels
 from stages.core.precision import autocast, prepare, resolved
 from stages.core.runner import StageOutcome, Work, Writer
-from stages.core.specs import cpc_spec
+from stages.core.window import plan_window
 from stages.data.datasets import load_frames
-from stages.data.window import plan_window
 from stages.domains import domain_spec
 from stages.nets.connectivity import Connectivity
 from stages.nets.load import load_cvae
+from stages.settings.specs import cpc_spec
 from stages.training.anchors import balanced_anchors
 from stages.training.cpc_banks import make_banks
 from stages.training.cpc_checks import check_steps_ahead, check_without_cvae, domain_alteration, domain_strata

@@ -13,12 +13,12 @@ from stages.core import progress
 from stages.core.config import CONDITIONS, NO_BUDGET, CvaeConfig, MemoryConfig
 from stages.core.precision import resolved
 from stages.core.runner import StageOutcome
-from stages.core.specs import cvae_spec
 from stages.data.datasets import Frames, float_images
 from stages.nets.cvae import CVAE
 from stages.nets.factory import DECODERS, make_cvae
 from stages.nets.layers import foreground_weights
 from stages.nets.object_cvae import BACKGROUND_FRAMES, ObjectCVAE
+from stages.settings.specs import cvae_spec
 from stages.training import distributed
 from stages.training.cvae_collapse import collapse_problem, float32_retry, judged_problem
 from stages.training.network_stage import NetworkRecipe, train_network

@@ -10,9 +10,9 @@ import torch
 from torch import nn
 
 from stages.core.config import InverseConfig, encoder_channels
-from stages.core.specs import inverse_spec
 from stages.data.datasets import Frames, float_images
 from stages.nets.inverse import InverseModel
+from stages.settings.specs import inverse_spec
 from stages.training import distributed
 from stages.training.network_stage import NetworkRecipe, train_network
 

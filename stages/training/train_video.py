@@ -9,9 +9,9 @@ import numpy as np
 import torch
 
 from stages.core.config import VideoConfig
-from stages.core.specs import video_spec
 from stages.data.datasets import Frames, float_images
 from stages.nets.video import VideoPredictor
+from stages.settings.specs import video_spec
 from stages.training import distributed
 from stages.training.network_stage import NetworkRecipe, train_network
 

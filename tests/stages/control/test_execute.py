@@ -10,15 +10,15 @@ import torch
 from stages.control.episode import Episode
 from stages.control.execute import run_tasks
 from stages.control.follower import STILL_LEVEL, Follower, run_episode, unchanged
+from stages.control.metrics import aggregate
 from stages.core.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
-from stages.core.specs import Models, PlanningSettings
 from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
 from stages.domains.wall.geometry import INFLATED_HALF
-from stages.evaluation.metrics import aggregate
 from stages.nets.inverse import InverseModel
 from stages.planning.planner import Graph, Planner, VisualPlan, make_planner
 from stages.planning.task_graph import prepare_graph
+from stages.settings.specs import Models, PlanningSettings
 from tests.helpers import CPU
 
 

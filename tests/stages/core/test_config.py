@@ -7,7 +7,7 @@ from stages.core import config
 from stages.core.config import CvaeConfig
 from stages.core.field_help import field_help
 from stages.core.params import as_params, from_params
-from stages.core.presets import PRESETS, preset_config
+from stages.settings.presets import PRESETS, preset_config
 
 CONFIGS = [
     config.CollectConfig,

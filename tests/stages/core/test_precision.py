@@ -6,8 +6,8 @@ from stages.core import precision
 from stages.core.config import CvaeConfig, HallucinateConfig
 from stages.core.params import as_params
 from stages.core.precision import autocast, cpu_flags, prepare, resolve, resolved
-from stages.core.presets import preset_config
 from stages.nets.cvae import CVAE
+from stages.settings.presets import preset_config
 
 CPUINFO = """processor\t: 0
 model name\t: Some CPU

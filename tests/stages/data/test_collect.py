@@ -5,7 +5,6 @@ import pytest
 from artifacts.h5io import stored_chunks, write_array, write_images, write_json_attr
 from artifacts.store import Store
 from stages.core.config import CollectConfig
-from stages.core.presets import preset_config
 from stages.core.seeds import context_rng
 from stages.data.collect import _write_dataset, collect, domain_metadata
 from stages.data.context_files import (
@@ -18,6 +17,7 @@ from stages.data.context_files import (
 from stages.domains import make_domain
 from stages.domains.obstacle.geometry import overlaps_many
 from stages.domains.wall.geometry import INFLATED_HALF
+from stages.settings.presets import preset_config
 
 CONFIG = CollectConfig(n_contexts=3, n_trajectories=2, trajectory_length=5)
 

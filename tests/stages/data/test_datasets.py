@@ -5,9 +5,9 @@ import torch
 
 from artifacts.errors import HtmError
 from stages.core.config import MemoryConfig
+from stages.core.window import Window, plan_window
 from stages.data.datasets import ContextWindow, load_frames
 from stages.data.images import resize
-from stages.data.window import Window, plan_window
 
 
 def whole_dataset_at(path, image_size: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:

@@ -3,8 +3,8 @@ from pathlib import Path
 from artifacts.keys import cache_key
 from artifacts.store import ArtifactInfo
 from stages.core.config import ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
-from stages.core.presets import preset_config
-from stages.core.specs import EVALUATE_VERSION, Models, PlanningSettings, evaluate_spec
+from stages.settings.presets import preset_config
+from stages.settings.specs import EVALUATE_VERSION, Models, PlanningSettings, evaluate_spec
 
 
 def info(kind: str, key: str) -> ArtifactInfo:

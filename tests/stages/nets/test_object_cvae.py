@@ -4,9 +4,9 @@ import torch
 
 from stages.core.config import CvaeConfig
 from stages.core.params import as_params
-from stages.core.presets import preset_config
 from stages.nets.factory import build
 from stages.nets.object_cvae import ObjectCVAE, pixel_grid
+from stages.settings.presets import preset_config
 
 SIZE = 16
 GREY = (0.8, 0.8, 0.8)

@@ -5,13 +5,13 @@ import numpy as np
 import torch
 
 from stages.core.config import GraphConfig, HallucinateConfig
-from stages.core.presets import preset_config
 from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
 from stages.nets.load import load_connectivity
 from stages.planning.build_graph import plausible_nodes
 from stages.planning.planner import Graph
 from stages.planning.task_graph import prepare_graph
+from stages.settings.presets import preset_config
 from tests.helpers import CPU
 
 

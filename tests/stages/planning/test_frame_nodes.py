@@ -9,10 +9,10 @@ import pytest
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo, Store
 from stages.core.config import CollectConfig, CpcConfig
-from stages.core.presets import preset_config
 from stages.data.collect import collect
 from stages.data.images import resize
 from stages.planning.frame_nodes import frame_nodes
+from stages.settings.presets import preset_config
 from stages.training.train_cpc import train_cpc
 from tests.helpers import CPU
 

@@ -4,8 +4,8 @@ import pytest
 from artifacts.errors import HtmError
 from stages.core.config import CpcConfig
 from stages.core.params import as_params
-from stages.core.presets import preset_config
 from stages.domains import domain_spec
+from stages.settings.presets import preset_config
 from stages.training.anchors import BalancedAnchors
 from stages.training.cpc_checks import domain_strata
 

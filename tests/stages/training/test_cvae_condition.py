@@ -14,13 +14,13 @@ import pytest
 from artifacts.errors import HtmError
 from stages.core.config import CvaeConfig, ExecuteConfig, GraphConfig, HallucinateConfig, PlanConfig
 from stages.core.params import as_params
-from stages.core.presets import preset_config
-from stages.core.specs import Models, PlanningSettings
 from stages.data.datasets import load_frames
 from stages.data.images import save_png
 from stages.data.tasks import held_out_task, render_task
 from stages.domains import make_domain
 from stages.planning.task_graph import conditioned_on_start, graph_for_task
+from stages.settings.presets import preset_config
+from stages.settings.specs import Models, PlanningSettings
 from stages.training.train_cvae import condition_images, train_cvae
 from tests.helpers import CPU, htm_in_process
 

@@ -16,9 +16,9 @@ import torch
 
 from artifacts.errors import HtmError
 from stages.core.config import CpcConfig
-from stages.core.presets import preset_config
 from stages.data.datasets import load_frames
 from stages.nets.connectivity import Connectivity
+from stages.settings.presets import preset_config
 from stages.training import distributed
 from stages.training.cpc_losses import contrastive_logits
 from tests.helpers import CPU, htm, htm_in_process, write_task

@@ -4,9 +4,9 @@ import torch
 
 from artifacts.errors import HtmError
 from stages.core.config import CpcConfig
-from stages.core.presets import preset_config
 from stages.data.datasets import Frames, load_frames
 from stages.nets.connectivity import Connectivity
+from stages.settings.presets import preset_config
 from stages.training.cpc_banks import Banks
 from stages.training.cpc_checks import domain_alteration
 from stages.training.cpc_eval import bank_plausibility, set_plausibility_floor

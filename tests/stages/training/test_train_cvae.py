@@ -67,7 +67,7 @@ def test_a_collapsed_float32_model_is_only_warned_about(monkeypatch: pytest.Monk
 def test_the_float32_model_stands_for_a_collapsed_one_in_the_store(
     tiny_pipeline, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from stages.core.presets import preset_config
+    from stages.settings.presets import preset_config
     from stages.training import cvae_collapse
     from stages.training.cvae_collapse import standing_cvae
 
@@ -84,7 +84,7 @@ def test_the_float32_model_stands_for_a_collapsed_one_in_the_store(
 
 
 def test_tiny_training_is_not_judged(monkeypatch: pytest.MonkeyPatch) -> None:
-    from stages.core.presets import preset_config
+    from stages.settings.presets import preset_config
 
     tiny = preset_config(CvaeConfig, "tiny", precision="bf16")
     warnings: list[str] = []

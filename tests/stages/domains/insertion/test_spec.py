@@ -6,9 +6,9 @@ import subprocess
 import sys
 
 from stages.core.config import CollectConfig
-from stages.core.presets import preset_config
 from stages.domains import domain_names, domain_spec, make_domain
 from stages.domains.insertion.domain import InsertionDomain
+from stages.settings.presets import preset_config
 
 
 def test_registered_with_the_paper_defaults() -> None:

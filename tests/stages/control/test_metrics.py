@@ -3,8 +3,8 @@ from __future__ import annotations
 import numpy as np
 
 from stages.control.episode import Episode
+from stages.control.metrics import aggregate
 from stages.evaluation.intervals import method_summary
-from stages.evaluation.metrics import aggregate
 
 
 def episode(first_feasibility: float, success: bool) -> Episode:

@@ -25,7 +25,7 @@ from stages.core.config import (
 )
 from stages.core.params import as_params
 from stages.core.runner import StageSpec
-from stages.data.window import Window
+from stages.core.window import Window
 from stages.domains import domain_spec
 
 COLLECT_VERSION = 1

@@ -11,10 +11,10 @@ import torch
 
 from artifacts.store import read_info
 from stages.core.config import CpcConfig, InverseConfig, MemoryConfig
-from stages.core.presets import preset_config
+from stages.core.window import Window
 from stages.data.datasets import load_frames
-from stages.data.window import Window
 from stages.nets.inverse import InverseModel
+from stages.settings.presets import preset_config
 from stages.training.loop import train
 from stages.training.train_cpc import train_cpc
 from stages.training.train_inverse import inverse_step, train_inverse
