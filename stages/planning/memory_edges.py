@@ -67,14 +67,14 @@ def _exclude_self(scores: torch.Tensor, rows: slice, candidates: torch.Tensor) -
 
 @torch.no_grad()
 def normalisers(
-    z: torch.Tensor, W: torch.Tensor, candidates: torch.Tensor, advance: Advance | None = None
+    zw: torch.Tensor, to: torch.Tensor, candidates: torch.Tensor, advance: Advance | None = None
 ) -> torch.Tensor:
-    """float64 (n,): log sum over the candidates s (s != i) of f(i -> s) = exp(z_s^T W z_i)."""
-    to = z[candidates]
+    """float64 (n,): log sum over the candidates s (s != i) of f(i -> s) = exp(z_s^T W z_i), from the
+    rows zw = z W^T and the candidates' embeddings ``to``."""
     parts = []
-    for begin in range(0, len(z), ROW_CHUNK):
-        rows = slice(begin, min(begin + ROW_CHUNK, len(z)))
-        scores = _exclude_self((z[rows] @ W.T) @ to.T, rows, candidates)
+    for begin in range(0, len(zw), ROW_CHUNK):
+        rows = slice(begin, min(begin + ROW_CHUNK, len(zw)))
+        scores = _exclude_self(zw[rows] @ to.T, rows, candidates)
         parts.append(torch.logsumexp(scores, dim=1).double())
         if advance:
             advance(rows.stop - rows.start)
@@ -99,10 +99,10 @@ def memory_edges(
     n = len(z)
     candidates_np = candidate_frames(n, candidate_limit, seed)
     candidates = torch.from_numpy(candidates_np).to(z.device)
-    norm = normalisers(z, W, candidates, advance)
+    zw, to = z @ W.T, z[candidates]
+    norm = normalisers(zw, to, candidates, advance)
     k = min(k, len(candidates) - 1)
-    zw = z @ W.T
-    to, to_w, to_norm = z[candidates], zw[candidates], norm[candidates].float()
+    to_w, to_norm = zw[candidates], norm[candidates].float()
     targets, values = [], []
     for begin in range(0, n, ROW_CHUNK):
         rows = slice(begin, min(begin + ROW_CHUNK, n))

@@ -10,7 +10,9 @@ few centimetres of error in locating them cannot make a held block look let go.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -131,6 +133,26 @@ def check_plan(images: np.ndarray) -> PlanCheck:
     An intermediate image where the arm hides the block or the gripper is skipped: the images on either
     side of it are compared instead. The start and the goal must show both.
     """
+    problems, sightings = _walk(images, _transition_problems)
+    feasible = not problems
+    first, last = sightings[0].block, sightings[-1].block
+    around = (
+        feasible
+        and first is not None
+        and last is not None
+        and geometry.wall_side(first) != geometry.wall_side(last)
+    )
+    return PlanCheck(feasible, around, problems, sightings)
+
+
+Transition = Callable[[str, Sighting, Sighting, bool], list[str]]
+"""What is impossible between two seen images (where, before, after, whether the block is held before)."""
+
+
+def _walk(images: np.ndarray, transition: Transition) -> tuple[list[str], list[Sighting]]:
+    """Each image located, and the problems of a plan: start or goal not showing block and gripper, else
+    those ``transition`` finds between consecutive seen images, the block counted as held from the first
+    image that shows it at the hand until one shows the two clearly apart."""
     sightings = [locate(image) for image in images]
     problems = [
         f"image {index}: the {'block' if sightings[index].block is None else 'gripper'} is not visible"
@@ -141,17 +163,9 @@ def check_plan(images: np.ndarray) -> PlanCheck:
         seen = [index for index, sighting in enumerate(sightings) if _complete(sighting)]
         held = sightings[0].held
         for a, b in zip(seen, seen[1:], strict=False):
-            problems += _transition_problems(f"images {a}-{b}", sightings[a], sightings[b], held)
+            problems += transition(f"images {a}-{b}", sightings[a], sightings[b], held)
             held = (held and not sightings[b].apart) or sightings[b].held
-    feasible = not problems
-    first, last = sightings[0].block, sightings[-1].block
-    around = (
-        feasible
-        and first is not None
-        and last is not None
-        and geometry.wall_side(first) != geometry.wall_side(last)
-    )
-    return PlanCheck(feasible, around, problems, sightings)
+    return problems, sightings
 
 
 def _complete(sighting: Sighting) -> bool:
@@ -206,27 +220,12 @@ def check_plan_within(images: np.ndarray, steps: int = EDGE_STEPS, step: float =
     between consecutive images the hand may reach a free block, grasp it and carry it, if the straight
     way there and on fits within the edge's travel and misses the wall; a block still may not move with no
     hand near it at the end, nor a held block be let go (the arm has no release)."""
-    sightings = [locate(image) for image in images]
-    problems = [
-        f"image {index}: the {'block' if sightings[index].block is None else 'gripper'} is not visible"
-        for index in (0, len(sightings) - 1)
-        if not _complete(sightings[index])
-    ]
-    if not problems:
-        seen = [index for index, sighting in enumerate(sightings) if _complete(sighting)]
-        held = sightings[0].held
-        for a, b in zip(seen, seen[1:], strict=False):
-            where, before, after = f"images {a}-{b}", sightings[a], sightings[b]
-            found, held = _edge_problems(where, before, after, held, steps * step)
-            problems += found
+    problems, sightings = _walk(images, partial(_edge_problems, travel=steps * step))
     return PlanCheck(not problems, False, problems, sightings)
 
 
-def _edge_problems(
-    where: str, before: Sighting, after: Sighting, held: bool, travel: float
-) -> tuple[list[str], bool]:
-    """What no ``travel`` metres of hand movement can do between two seen images, and whether the block is
-    held after them."""
+def _edge_problems(where: str, before: Sighting, after: Sighting, held: bool, travel: float) -> list[str]:
+    """What no ``travel`` metres of hand movement can do between two seen images."""
     assert before.block is not None and before.hand is not None
     assert after.block is not None and after.hand is not None
     slack = tolerance(MOVE_TOLERANCE, before.size)
@@ -242,5 +241,4 @@ def _edge_problems(
         problems.append(f"{where}: the block is let go")
     if moved and not held and not after.held:
         problems.append(f"{where}: the block moves with no hand at it")
-    now_held = (held and not after.apart) or after.held
-    return problems, now_held
+    return problems
