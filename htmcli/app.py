@@ -10,7 +10,7 @@ from collections.abc import Callable
 import typer
 
 from artifacts.errors import HtmError
-from htmcli import data, doctor, evaluation, inspect, maintenance, planning, sweep, train
+from htmcli import data, doctor, evaluation, inspect, interchange, maintenance, planning, sweep, train
 from stages.core.runner import is_disk_full
 from stages.training.stop import Stopped
 
@@ -36,6 +36,8 @@ COMMANDS: dict[str, Callable[..., None]] = {
     "plan": planning.plan_command,
     "execute": planning.execute_command,
     "task": data.task_command,
+    "import": interchange.import_command,
+    "export": interchange.export_command,
     "evaluate": evaluation.evaluate_command,
     "run": evaluation.run_command,
     "report": evaluation.report_command,

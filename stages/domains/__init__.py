@@ -14,22 +14,26 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from stages.domains import arm, insertion, maze, obstacle, wall  # noqa: E402
+from stages.domains import arm, imported, insertion, maze, obstacle, wall  # noqa: E402
 from stages.domains.base import Domain, DomainSpec, PlanScores, TaskLabels  # noqa: E402
 
 _PACKAGES: dict[str, ModuleType] = {
     package.SPEC.name: package for package in (wall, obstacle, insertion, arm, maze)
 }
+_RECORDED: dict[str, ModuleType] = {imported.NAME: imported}
+"""Datasets without a simulator: their specs are known, but they are no domain to collect or execute in."""
 
 
 def domain_names() -> list[str]:
+    """The simulated domains (an imported dataset's `imported` is not one)."""
     return sorted(_PACKAGES)
 
 
 def _package(name: str) -> ModuleType:
-    if name not in _PACKAGES:
+    package = _PACKAGES.get(name) or _RECORDED.get(name)
+    if package is None:
         raise ValueError(f"unknown domain {name!r}; known: {', '.join(domain_names())}")
-    return _PACKAGES[name]
+    return package
 
 
 def domain_spec(name: str) -> DomainSpec:
