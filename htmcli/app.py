@@ -10,7 +10,18 @@ from collections.abc import Callable
 import typer
 
 from artifacts.errors import HtmError
-from htmcli import data, doctor, evaluation, inspect, interchange, maintenance, planning, sweep, train
+from htmcli import (
+    data,
+    doctor,
+    evaluation,
+    inspect,
+    interchange,
+    maintenance,
+    offline,
+    planning,
+    sweep,
+    train,
+)
 from stages.core.runner import is_disk_full
 from stages.training.stop import Stopped
 
@@ -39,6 +50,7 @@ COMMANDS: dict[str, Callable[..., None]] = {
     "import": interchange.import_command,
     "export": interchange.export_command,
     "evaluate": evaluation.evaluate_command,
+    "evaluate-offline": offline.evaluate_offline_command,
     "run": evaluation.run_command,
     "report": evaluation.report_command,
     "sweep": sweep.sweep_command,
