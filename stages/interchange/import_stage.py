@@ -103,6 +103,8 @@ class _Filled:
         self.held_frames: list[np.ndarray] = []
         self.held_states: list[np.ndarray] = []
         self.held_lengths: list[int] = []
+        self.held_actions: list[np.ndarray] = []
+        self.held_contexts: list[int] = []
         self.first_frame: np.ndarray | None = None
         self.state_dim = 0
         self.action_dim = 0
@@ -133,6 +135,8 @@ def _write(f: h5py.File, recording: Recording, layout: Layout, contexts: Context
                 filled.held_frames.append(frames)
                 filled.held_states.append(states)
                 filled.held_lengths.append(len(frames))
+                filled.held_actions.append(np.vstack([episode.actions, np.zeros_like(episode.actions[:1])]))
+                filled.held_contexts.append(episode.context)
             for c, j, first in slots.get(index, []):
                 observations[c, j] = frames[first : first + steps + 1]
                 filled.actions[c, j] = episode.actions[first : first + steps]
@@ -161,7 +165,9 @@ def _write_arrays(f: h5py.File, filled: _Filled, grid: tuple[int, int, int]) -> 
         write_images(f, "held_out/frames", np.concatenate(filled.held_frames))
         write_array(f, "held_out/states", np.concatenate(filled.held_states))
         write_array(f, "held_out/starts", np.cumsum([0, *filled.held_lengths]).astype(np.int64))
+        write_array(f, "held_out/actions", np.concatenate(filled.held_actions))
         write_array(f, "held_out/episode", np.array(layout.held_out, np.int64))
+        write_array(f, "held_out/context", np.array(filled.held_contexts, np.int64))
 
 
 def _write_contexts(f: h5py.File, contexts: Contexts, filled: _Filled) -> None:

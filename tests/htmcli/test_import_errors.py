@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -127,3 +128,17 @@ def test_an_unknown_format_and_a_missing_source_are_one_line(tmp_path: Path) -> 
     assert_one_line_error(
         htm_in_process("import", str(tmp_path / "no"), "--format", "folder"), "does not exist"
     )
+
+
+@pytest.mark.parametrize(
+    ("fmt", "module", "extra"), [("lerobot", "pyarrow.parquet", "lerobot"), ("minari", "minari", "minari")]
+)
+def test_a_missing_library_names_the_extra_to_install(
+    fmt: str, module: str, extra: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, module, None)  # an import of it now raises ImportError
+    (tmp_path / "meta").mkdir()
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "metadata.json").write_text("{}")
+    result = htm_in_process("import", str(tmp_path), "--format", fmt, store=tmp_path / "store")
+    assert_one_line_error(result, f"pip install 'htm[{extra}]'")

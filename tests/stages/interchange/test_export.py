@@ -59,3 +59,30 @@ def test_an_export_never_writes_into_a_folder_that_holds_files(tiny_pipeline, tm
     with pytest.raises(HtmError, match="not an empty folder"):
         export_dataset(tiny_pipeline.dataset, "folder", out)
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
+
+
+def test_an_imported_dataset_exports_its_source_episodes_again(store: Store, tmp_path: Path) -> None:
+    from tests.stages.interchange.recordings import dot_episodes, write_robomimic
+
+    source = write_robomimic(dot_episodes((7, 12, 6, 8)), tmp_path / "rm")
+    config = ImportConfig(length=5, held_out=1, state_key="robot0_eef_pos")
+    first = import_dataset(store, "robomimic", source, config).info
+    export_dataset(first, "minari", tmp_path / "out")
+    again = import_dataset(store, "minari", tmp_path / "out", ImportConfig(length=5, held_out=1)).info
+    with h5py.File(first.path, "r") as a, h5py.File(again.path, "r") as b:
+        assert b["trajectories/first_step"][0].tolist() == [
+            0,
+            1,
+            0,
+            5,
+            6,
+            0,
+        ]  # 7 frames: 0-5, 1-6; 12: 0-5, 5-10, 6-11
+        for name in (
+            *ARRAYS,
+            "trajectories/episode",
+            "trajectories/first_step",
+            "held_out/frames",
+            "held_out/actions",
+        ):
+            np.testing.assert_array_equal(a[name][()], b[name][()], err_msg=name)
