@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from stages.core.params import keyless
+
 
 @dataclass(frozen=True)
 class CollectConfig:
@@ -40,19 +42,19 @@ class CvaeConfig:
     """Fraction of training over which the KL weight ramps from 0 to 1."""
     free_bits: float = 0.5
     """Nats per latent dimension (batch mean) the KL term leaves unpenalised during the warm-up."""
-    foreground_weight: float = 1.0
+    foreground_weight: float = keyless(1.0)
     """Weight in the reconstruction loss of the pixels where an image differs from its context image (the
     agent), against 1 for the rest: above 1 keeps a decoder from learning the bare scene when the agent
     is a few pixels."""
-    decoder: str = "paint"
+    decoder: str = keyless("paint")
     """`paint`: a convolutional decoder paints the agent over the context image; `object`: the context's own
     agent (what differs from the scene's median background) is moved and turned to the pose in z, for a
     domain whose scene stays while the agent's shape changes between contexts."""
-    condition: str = "context"
+    condition: str = keyless("context")
     """`context`: p(o | c) of the environment's context image; `first-frame`: p(o | o_0), conditioned on the
     first frame of the frame's trajectory, for a domain with one environment where the start image shows
     what the context image cannot (where a free object lies): plans then hallucinate from the start image."""
-    precision: str = "auto"
+    precision: str = keyless("auto", at="fp32")
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""
 
@@ -62,23 +64,29 @@ CONDITIONS = ("context", "first-frame")
 
 
 @dataclass(frozen=True)
-class CpcConfig:
+class EncoderConfig:
+    """The image encoder of the energy model and of the inverse model."""
+
     image_size: int = 64
     """Side in pixels of the images the networks see (the data is resized to it)."""
-    z_dim: int = 32
-    """Size of the embedding z in the bilinear score log f(o, o') = z'^T W z."""
     channels: tuple[int, ...] = (32, 64, 128, 256)
     """Convolution widths, one stride-2 layer each."""
-    encoder: str = "conv"
+    encoder: str = keyless("conv")
     """`conv`: stride-2 convolutions and a linear layer; `keypoints`: 3 x 3 convolutions that keep half the
     image's side, a spatial softmax over `keypoints` learned maps and a head on their expected positions, for
     a small object's position; `both`: the two side by side, one linear layer over the convolutional map
     and the keypoints' features."""
-    keypoints: int = 32
+    keypoints: int = keyless(32)
     """Feature maps of the `keypoints` (and `both`) encoder, each giving one (x, y)."""
-    keypoint_channels: tuple[int, ...] = (16, 32, 32)
+    keypoint_channels: tuple[int, ...] = keyless((16, 32, 32))
     """Widths of the keypoint encoder's 3 x 3 convolutions (only the second has stride 2); about the
     arithmetic of the stride-2 trunk of (32, 64, 128) at 32 pixels."""
+
+
+@dataclass(frozen=True)
+class CpcConfig(EncoderConfig):
+    z_dim: int = 32
+    """Size of the embedding z in the bilinear score log f(o, o') = z'^T W z."""
     epochs: int = 20
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
     batches_per_epoch: int = 300
@@ -95,11 +103,11 @@ class CpcConfig:
     """Positives are the frame k steps ahead in the same trajectory, k drawn from min_k..max_k."""
     negatives: int = 16
     """Extra negatives per context drawn from other frames of that context."""
-    altered_negatives: int = 0
+    altered_negatives: int = keyless(0)
     """Extra negatives per anchor: its positive as the domain alters it (insertion: the shape turned in
     place by a quarter or half turn; arm: the block moved), which only a model that sees the alteration
     tells apart (0: none)."""
-    balanced_anchors: bool = False
+    balanced_anchors: bool = keyless(False)
     """Draw anchors equally from each kind of frame the domain tells apart (arm: block held, block lying
     free) instead of uniformly over frames, so that a rare kind is trained on as often as a common one."""
     hallucinated_negatives: int = 16
@@ -115,27 +123,13 @@ class CpcConfig:
     """Reconstructions and as many prior samples per context and update for the plausibility loss."""
     plausibility_quantile: float = 0.05
     """A node is implausible when it scores below this quantile of held-out reconstructions of real frames."""
-    precision: str = "auto"
+    precision: str = keyless("auto", at="fp32")
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)
-class InverseConfig:
-    image_size: int = 64
-    """Side in pixels of the images the networks see (the data is resized to it)."""
-    channels: tuple[int, ...] = (32, 64, 128, 256)
-    """Convolution widths, one stride-2 layer each."""
-    encoder: str = "conv"
-    """`conv`: stride-2 convolutions and a linear layer; `keypoints`: 3 x 3 convolutions that keep half the
-    image's side, a spatial softmax over `keypoints` learned maps and a head on their expected positions, for
-    a small object's position; `both`: the two side by side, one linear layer over the convolutional map
-    and the keypoints' features."""
-    keypoints: int = 32
-    """Feature maps of the `keypoints` (and `both`) encoder, each giving one (x, y)."""
-    keypoint_channels: tuple[int, ...] = (16, 32, 32)
-    """Widths of the keypoint encoder's 3 x 3 convolutions (only the second has stride 2); about the
-    arithmetic of the stride-2 trunk of (32, 64, 128) at 32 pixels."""
+class InverseConfig(EncoderConfig):
     epochs: int = 10
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
     batches_per_epoch: int = 300
@@ -146,14 +140,14 @@ class InverseConfig:
     """Adam learning rate (a faster rate leaves the network stuck at predicting no motion)."""
     max_k: int = 8
     """Targets lie 1..max_k steps ahead; the label is the summed displacement, clipped to the action range."""
-    action_bins: int = 0
+    action_bins: int = keyless(0)
     """0: regress the action (squared error). n > 1: classify each action component into n evenly spaced
     values (cross-entropy) and act on the most likely, which picks one way where two are equally good, such
     as a half turn either way."""
-    history: int = 0
+    history: int = keyless(0)
     """1: the model also sees the observation one step before the current one, from which the agent's
     motion shows (for an agent that keeps its momentum); 0: the current observation only."""
-    precision: str = "auto"
+    precision: str = keyless("auto", at="fp32")
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""
 
@@ -179,7 +173,7 @@ class ClassifierConfig:
     init_from_cvae: bool = True
     """Start the encoder from the trained CVAE's posterior encoder, as the energy model does, instead of
     random weights (where the store has a CVAE of the same image size and widths)."""
-    precision: str = "auto"
+    precision: str = keyless("auto", at="fp32")
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""
 
@@ -202,7 +196,7 @@ class VideoConfig:
     """Adam learning rate."""
     rollout: int = 10
     """Frames predicted from one observed frame during training, without seeing the true ones."""
-    precision: str = "auto"
+    precision: str = keyless("auto", at="fp32")
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""
 
@@ -246,10 +240,10 @@ class HallucinateConfig:
     with one environment (the nodes of the graph)."""
     oversample: float = 1.5
     """Draw this many times n_samples and keep those the CVAE re-encodes best (1 keeps every sample)."""
-    reencode: str = "pixels"
+    reencode: str = keyless("pixels")
     """How oversampling judges a sample: `pixels` (decode the mean of q(z | o, c) again and compare the
     images) or `latents` (compare that mean with the latent the sample came from; no second decoding)."""
-    precision: str = "auto"
+    precision: str = keyless("auto", at="fp32")
     """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
     else float32), fp32 or bf16."""
 
@@ -261,18 +255,18 @@ class GraphConfig:
     `binary` (1 for every edge the pruning threshold keeps)."""
     reject_implausible: bool = True
     """Leave out the hallucinations the connectivity model scores as implausible (below its floor)."""
-    memory: bool = False
+    memory: bool = keyless(False)
     """For a domain planned over dataset frames: plan over a memory graph of every frame, the data's own
     steps as edges with a few shortcuts per frame (sparse), instead of a random draw of n_samples frames."""
-    memory_k: int = 8
+    memory_k: int = keyless(8)
     """Shortcut edges per frame of a memory graph: to the frames the energy model links it to most
     strongly."""
-    memory_shortcuts: str = "both-ways"
+    memory_shortcuts: str = keyless("both-ways")
     """How a memory graph's shortcuts (and the start's and goal's joins) are chosen: `both-ways` (linked in
     both directions, so a step that cannot be undone comes from the data's own steps) or `forward`."""
-    memory_candidates: int = 0
+    memory_candidates: int = keyless(0)
     """Frames each frame's shortcuts are chosen among (drawn once at random; 0: every frame)."""
-    join_k: int = 32
+    join_k: int = keyless(32)
     """Frames the start joins (and that join the goal) by their strongest links, in a memory graph."""
 
 
@@ -282,7 +276,7 @@ class PlanConfig:
     """Drop edges whose normalised score is below the tightest threshold that still joins start and goal."""
     prune_slack: float = 0.5
     """The pruning threshold is this fraction of the tightest connecting threshold (1 = tightest)."""
-    edge_power: float = 1.0
+    edge_power: float = keyless(1.0)
     """The search adds up edge weights raised to this power: above 1, a long weak edge costs more than the
     two shorter edges through a node between its ends, so that a plan passes more waypoints, each one
     step in one direction."""
@@ -309,7 +303,7 @@ class ExecuteConfig:
     """Waypoints past the current one that the controller may skip to when they look reachable."""
     stall_steps: int = 30
     """Replan at once when the waypoint has not advanced for this many steps."""
-    freeze_steps: int = 0
+    freeze_steps: int = keyless(0)
     """Also a stall: the observation has not changed for this many steps (an agent pressed into a wall
     that each replan sends the same way; 0: not watched)."""
     avoid_stalled: bool = True
@@ -323,27 +317,27 @@ class ExecuteConfig:
     never)."""
     densify_factor: float = 2.0
     """How many times the preset's number of nodes the denser graph has."""
-    refine_nodes: int = 0
+    refine_nodes: int = keyless(0)
     """At each stall, hallucinate this many nodes between the observation and the waypoint stalled on
     (from the CVAE's latents between theirs), add those the plausibility head passes to the graph and
     replan (0: never)."""
-    refine_spread: float = 0.5
+    refine_spread: float = keyless(0.5)
     """How far the refining nodes stray from the line between the two latents, in the prior's standard
     deviations."""
-    refine_draws: int = 0
+    refine_draws: int = keyless(0)
     """0: the refining nodes lie between the two latents. n > 0: draw n images from the CVAE's prior
     instead and keep the refine_nodes that the energy model links most strongly from the observation or
     to the waypoint."""
-    hold_way: bool = False
+    hold_way: bool = keyless(False)
     """With an inverse model that classifies each action component into bins (train-inverse
     --action-bins): at each new waypoint, draw one bin per component from the model's probabilities and,
     until the waypoint changes, act on the likeliest value on that bin's side of zero, so that two ways
     about as good are not swapped from step to step."""
-    task_nodes: int = 0
+    task_nodes: int = keyless(0)
     """Before the first plan, add this many nodes that the energy model links most strongly from the start
     (half) or to the goal (half): for a domain planned over dataset frames, out of every frame of the
     dataset; else hallucinated as at a stall (refine_draws). 0: none."""
-    turn_to: str = "off"
+    turn_to: str = keyless("off")
     """Where the domain reads turns from images (insertion): `goal`: once the agent lies at the goal's
     position (within its own radius, for a long agent), whichever waypoint the plan heads for, turn it
     onto the goal's orientation the shorter way, one way kept near a half turn, in place of the inverse

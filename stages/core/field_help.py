@@ -26,5 +26,9 @@ def _docstrings(cls: type) -> dict[str, str]:
 
 
 def field_help(cls: type, name: str) -> str:
-    """The docstring under a config field: the single source of its CLI help."""
-    return _docstrings(cls)[name]
+    """The docstring under a config field (in its class or the config it extends): the single source of
+    its CLI help."""
+    for owner in cls.__mro__:
+        if owner is not object and name in (docs := _docstrings(owner)):
+            return docs[name]
+    raise KeyError(f"{cls.__name__}.{name} has no docstring")

@@ -6,10 +6,11 @@ from typing import Any
 
 from torch import nn
 
+from stages.core.config import CvaeConfig, EncoderConfig, InverseConfig
+from stages.core.params import from_params
 from stages.nets.connectivity import Connectivity
 from stages.nets.cvae import CVAE
 from stages.nets.inverse import InverseModel
-from stages.nets.keypoints import DEFAULT_KEYPOINT_CHANNELS
 
 DECODERS = ("paint", "object")
 
@@ -25,32 +26,36 @@ def make_cvae(image_size: int, latent_dim: int, channels: tuple[int, ...], decod
 
 
 def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
-    """Rebuild a network from the hyperparameters stored beside its weights."""
+    """Rebuild a network from the hyperparameters stored beside its weights. A network stores only the
+    settings that differ from what the stages did before the setting existed; the missing ones take the
+    config's defaults, which say them once."""
     channels = tuple(hparams["channels"])
     if kind == "cvae":
-        return make_cvae(
-            hparams["image_size"], hparams["latent_dim"], channels, hparams.get("decoder", "paint")
-        )
+        cvae = from_params(CvaeConfig, hparams)
+        return make_cvae(cvae.image_size, hparams["latent_dim"], channels, cvae.decoder)
+    encoder = from_params(EncoderConfig, hparams)
     if kind in ("connectivity", "classifier"):
         return Connectivity(
-            hparams["image_size"],
+            encoder.image_size,
             hparams["z_dim"],
             channels,
-            hparams.get("encoder", "conv"),
-            hparams.get("keypoints", 32),
-            tuple(hparams.get("keypoint_channels", DEFAULT_KEYPOINT_CHANNELS)),
+            encoder.encoder,
+            encoder.keypoints,
+            encoder.keypoint_channels,
         )
     if kind == "inverse":
+        named = {**hparams, **({"action_bins": hparams["bins"]} if "bins" in hparams else {})}
+        inverse = from_params(InverseConfig, named)
         return InverseModel(
-            hparams["image_size"],
+            encoder.image_size,
             channels,
             hparams["action_dim"],
             hparams["action_bound"],
-            hparams.get("bins", 0),
-            hparams.get("encoder", "conv"),
-            hparams.get("keypoints", 32),
-            hparams.get("history", 0),
-            tuple(hparams.get("keypoint_channels", DEFAULT_KEYPOINT_CHANNELS)),
+            inverse.action_bins,
+            encoder.encoder,
+            encoder.keypoints,
+            inverse.history,
+            encoder.keypoint_channels,
         )
     if kind == "video":
         from stages.nets.video import VideoPredictor

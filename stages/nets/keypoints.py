@@ -8,13 +8,14 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from stages.core.config import EncoderConfig
 from stages.nets.layers import conv_trunk, trunk_features
 
 ENCODERS = ("conv", "keypoints", "both")
 """`conv`: stride-2 convolutions and a linear layer over the flattened map; `keypoints`: `KeypointEncoder`;
 `both`: `KeypointsBesideConv`."""
 
-DEFAULT_KEYPOINT_CHANNELS = (16, 32, 32)
+DEFAULT_KEYPOINT_CHANNELS = EncoderConfig.keypoint_channels
 
 
 def coordinate_grid(height: int, width: int, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:

@@ -142,3 +142,18 @@ def test_export_then_import_gives_the_same_arrays(
     with h5py.File(original.path, "r") as a, h5py.File(again.path, "r") as b:
         for name in ("observations", "actions", "states", "contexts/images", "contexts/params"):
             np.testing.assert_array_equal(a[name][()], b[name][()], err_msg=name)
+
+
+def test_an_arm_dataset_through_lerobot_is_the_same_dataset(store: Store, tmp_path: Path) -> None:
+    from stages.core.config import CollectConfig
+    from stages.data.collect import collect
+    from stages.settings.presets import preset_config
+
+    original = collect(store, "arm", preset_config(CollectConfig, "tiny", "arm"), seed=0, workers=1).info
+    export_dataset(original, "lerobot", tmp_path / "out")
+    again = import_dataset(store, "lerobot", tmp_path / "out", ImportConfig()).info
+    assert again.domain == "arm"
+    with h5py.File(original.path, "r") as a, h5py.File(again.path, "r") as b:
+        assert b["contexts/params"].shape == (1, 0) and b["states"].shape[-1] == 4
+        for name in ("observations", "actions", "states", "contexts/images"):
+            np.testing.assert_array_equal(a[name][()], b[name][()], err_msg=name)
