@@ -19,9 +19,10 @@ from pathlib import Path
 
 from artifacts.store import Store
 from stages.core.precision import resolve as resolve_precision
-from stages.evaluation.sweep import Sweep, run_cell
-from stages.evaluation.sweep_local import CellResult, default_workers, run_local
 from stages.methods import parse_methods
+from stages.orchestration.registry import run_cell
+from stages.orchestration.sweep import Sweep
+from stages.orchestration.sweep_local import CellResult, default_workers, run_local
 from stages.training.loop import choose_device
 
 Results = dict[str, CellResult]

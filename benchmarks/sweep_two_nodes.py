@@ -17,10 +17,10 @@ from contextlib import redirect_stdout
 from pathlib import Path
 
 from artifacts.store import Store
-from stages.evaluation.sweep import Sweep
-from stages.evaluation.sweep_local import CellResult, run_local
-from stages.evaluation.sweep_ray import run_ray
 from stages.methods import parse_methods
+from stages.orchestration.sweep import Sweep
+from stages.orchestration.sweep_local import CellResult, run_local
+from stages.orchestration.sweep_ray import run_ray
 
 
 def ids(results: dict[str, CellResult]) -> dict[str, dict[str, str]]:

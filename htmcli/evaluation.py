@@ -33,7 +33,9 @@ from stages.core.config import EvaluateConfig
 from stages.core.field_help import field_help
 from stages.core.precision import resolve as resolve_precision
 from stages.data.tasks import held_out_tasks, read_tasks, split_size
-from stages.evaluation.pipeline import Pipeline, cached_run, run_pipeline
+from stages.methods import DEFAULT_METHODS
+from stages.orchestration.cell import Cell
+from stages.orchestration.run import cached_run, run_pipeline
 from stages.settings.presets import preset_config
 
 MethodsOpt = Annotated[
@@ -179,10 +181,11 @@ def run_command(
     dev = common.device()
     precision = resolve_precision(common.precision, dev.type)
     memory = memory_config(common, overrides)
-    pipeline = Pipeline.of(domain, common.preset, common.seed, tasks, precision, memory)
-    outcomes = None if common.force else cached_run(session.store, pipeline)
+    checked_domain(domain)
+    cell = Cell.of(domain, common.seed, DEFAULT_METHODS, common.preset, tasks, precision, memory, workers)
+    outcomes = None if common.force else cached_run(session.store, cell)
     if outcomes is None:
-        outcomes = run_pipeline(session.store, pipeline, dev, common.force, workers)
+        outcomes = run_pipeline(session.store, cell, dev, common.force)
     else:
         progress.log("run: every stage is cached")
     evaluation = outcomes["evaluate"]

@@ -20,7 +20,14 @@ IMPORT_OPTIONS = (
 )
 
 
-@with_options(("store", "json_out", "force", "quiet"), IMPORT_OPTIONS)
+@with_options(
+    ("store", "json_out", "force", "seed", "preset", "quiet"),
+    IMPORT_OPTIONS,
+    help_for={
+        "seed": "Taken as every stage takes it; an import draws nothing at random.",
+        "preset": "Taken as every stage takes it; an import is the same under every preset.",
+    },
+)
 def import_command(
     source: Annotated[Path, typer.Argument(help="The file or folder to import.")],
     fmt: FormatOpt,
@@ -32,9 +39,9 @@ def import_command(
     overrides: Overrides,
     common: Common,
 ) -> None:
-    """Import a recording as a `dataset` artifact: frames at 64 x 64 (the centre square), actions with their
-    bounds, episodes cut into trajectories; cached by the source's content. Nothing is written when the
-    source has a format error."""
+    """Import a recording in another format. Writes a `dataset` artifact: frames at 64 x 64 (the centre
+    square), actions with their bounds, episodes cut into trajectories; cached by the source's content.
+    Nothing is written when the source has a format error."""
     session = common.session()
     from stages.data.images import load_image
     from stages.interchange.formats import format_module

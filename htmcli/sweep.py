@@ -19,7 +19,7 @@ from stages.core.ray_session import check_executor
 
 if TYPE_CHECKING:
     from artifacts.store import ArtifactInfo
-    from stages.evaluation.sweep import Cell
+    from stages.orchestration.sweep import Cell
 
 DomainsOpt = Annotated[
     str | None,
@@ -90,9 +90,10 @@ def sweep_command(
     """Run the grid of every domain and seed (collect, the networks each method needs, one evaluation of
     all methods per cell) as cached stages, several cells at a time; with --report, one page per domain
     pooling its seeds. Restarted after a kill, it reruns only what is missing."""
-    from stages.evaluation.sweep import Sweep, cell_status
-    from stages.evaluation.sweep_local import default_workers, run_local
     from stages.methods import parse_methods
+    from stages.orchestration.registry import cell_status
+    from stages.orchestration.sweep import Sweep
+    from stages.orchestration.sweep_local import default_workers, run_local
 
     if workers is not None and workers < 1:
         raise HtmError(f"--workers must be at least 1, got {workers}")
@@ -127,7 +128,7 @@ def sweep_command(
         session.emit_data({"stages": rows, "skipped": skipped}, "\n".join(lines))
         return
     if executor == "ray":
-        from stages.evaluation.sweep_ray import run_ray
+        from stages.orchestration.sweep_ray import run_ray
 
         results = run_ray(session.store, cells, common.device_name, address, cpus_per_cell, gpus_per_cell)
     else:

@@ -23,8 +23,11 @@ from artifacts.store import Store
 from stages.core.config import CollectConfig, HallucinateConfig, InverseConfig
 from stages.data.tasks import held_out_tasks
 from stages.evaluation.evaluate import evaluate
-from stages.evaluation.pipeline import Pipeline, run_pipeline
+from stages.methods import DEFAULT_METHODS
 from stages.nets.cvae import CVAE
+from stages.orchestration.cell import Cell
+from stages.orchestration.pipeline import Pipeline
+from stages.orchestration.run import run_pipeline
 from stages.settings.presets import preset_config
 from stages.settings.specs import Models, PlanningSettings
 
@@ -79,7 +82,7 @@ def arm_store(tmp_path_factory: pytest.TempPathFactory) -> Store:
         inverse=replace(pipeline.inverse, epochs=1, batches_per_epoch=2),
         settings=short(pipeline.settings),
     )
-    run_pipeline(store, pipeline, CPU, workers=1)
+    run_pipeline(store, Cell(pipeline, DEFAULT_METHODS, "tiny", "fp32"), CPU)
     return store
 
 

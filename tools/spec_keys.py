@@ -1,4 +1,4 @@
-"""The cache key of every stage `htm run`, `htm sweep` and the comparison methods would compute, for every
+"""The cache key of every stage `htm run` and `htm sweep` compute (through the stage registry), for every
 domain and preset, without running anything: inputs stand in by the keys their own specs give. Run it before
 and after a change that must not move any key (a regrouping), and diff the two outputs.
 
@@ -15,22 +15,12 @@ from typing import Any
 
 from artifacts.keys import artifact_id
 from artifacts.store import ArtifactInfo
-from stages.core.config import ClassifierConfig, VideoConfig
 from stages.core.runner import StageSpec
-from stages.data.tasks import held_out_tasks, tasks_digest
 from stages.domains import domain_names
-from stages.evaluation.pipeline import Pipeline
-from stages.methods import get_method, method_names, unsupported
-from stages.settings.presets import PRESETS, preset_config
-from stages.settings.specs import (
-    classifier_spec,
-    collect_spec,
-    cpc_spec,
-    cvae_spec,
-    evaluate_spec,
-    inverse_spec,
-    video_spec,
-)
+from stages.methods import DEFAULT_METHODS, get_method, method_names, unsupported
+from stages.orchestration.cell import Cell
+from stages.orchestration.registry import stages_of
+from stages.settings.presets import PRESETS
 
 SEEDS = (0, 1)
 PRECISIONS = ("fp32", "bf16")
@@ -53,42 +43,31 @@ def stand_in(spec: StageSpec) -> ArtifactInfo:
     )
 
 
-def keys_of(domain: str, preset: str, seed: int, precision: str, digest: str) -> dict[str, str]:
-    pipeline = Pipeline.of(domain, preset, seed, None, precision)
-    keys: dict[str, str] = {}
-    dataset = stand_in(collect_spec(domain, pipeline.collect, seed))
-    keys["collect"] = dataset.key
-    cvae = stand_in(cvae_spec(dataset, pipeline.cvae, seed)) if pipeline.trains_cvae else None
-    if cvae is not None:
-        keys["train-cvae"] = cvae.key
-    cpc = stand_in(cpc_spec(dataset, cvae, pipeline.cpc, seed))
-    inverse = stand_in(inverse_spec(dataset, pipeline.inverse, seed))
-    keys["train-cpc"], keys["train-inverse"] = cpc.key, inverse.key
-    classifier_config = preset_config(ClassifierConfig, preset, domain, precision=precision)
-    classifier = stand_in(classifier_spec(dataset, cvae, classifier_config, seed))
-    video = stand_in(
-        video_spec(dataset, preset_config(VideoConfig, preset, domain, precision=precision), seed)
-    )
-    keys["train-classifier"], keys["train-video"] = classifier.key, video.key
-    models = pipeline.models(dataset, cvae, cpc, inverse)
-    keys["evaluate"] = evaluate_spec(domain, digest, models, pipeline.settings).key
-    methods = [get_method(name).configured(preset) for name in method_names()]
-    chosen = {m.name: m.params() for m in methods if unsupported(m, domain) is None}
-    with_all = models.__class__(models.cvae, cpc, inverse, models.frames, classifier, video)
-    keys["evaluate-all-methods"] = evaluate_spec(domain, digest, with_all, pipeline.settings, chosen).key
-    return keys
+def chained(cell: Cell) -> dict[str, str]:
+    """Every stage's key through the registry, each input standing in by its own spec's key."""
+    inputs: dict[str, ArtifactInfo] = {}
+    for name, entry in stages_of(cell).items():
+        inputs[name] = stand_in(entry.spec(cell, inputs))
+    return {name: info.key for name, info in inputs.items()}
+
+
+def keys_of(domain: str, preset: str, seed: int, precision: str) -> dict[str, str]:
+    """The stages of `htm run` (HTM alone), and those of a sweep cell of every method the domain supports."""
+    keys = chained(Cell.of(domain, seed, DEFAULT_METHODS, preset, None, precision))
+    every = tuple(name for name in method_names() if unsupported(get_method(name), domain) is None)
+    swept = chained(Cell.of(domain, seed, every, preset, None, precision))
+    keys["evaluate-all-methods"] = swept.pop("evaluate")
+    return keys | swept
 
 
 def main() -> int:
     table: dict[str, Any] = {}
     for domain in domain_names():
         for preset in PRESETS:
-            n_tasks = Pipeline.of(domain, preset, 0, None).n_tasks
-            digest = tasks_digest(held_out_tasks(domain, n_tasks))
             for seed in SEEDS:
                 for precision in PRECISIONS:
                     table[f"{domain}/{preset}/seed{seed}/{precision}"] = keys_of(
-                        domain, preset, seed, precision, digest
+                        domain, preset, seed, precision
                     )
     json.dump(table, sys.stdout, indent=1, sort_keys=True)
     print()

@@ -29,8 +29,10 @@ STAGE_COMMANDS = [
     "build-graph",
     "plan",
     "execute",
+    "import",
+    "evaluate-offline",
 ]
-OTHER_COMMANDS = ["task", "evaluate", "run", "report", "sweep", "ls", "show", "verify", "gc", "rm", "doctor"]
+OTHER_COMMANDS = ["task", "export", "evaluate", "run", "report", "sweep", "ls", "show", "verify", "gc", "rm", "doctor"]
 REGISTERED = get_command(app).commands  # type: ignore[attr-defined]
 
 

@@ -3,7 +3,8 @@ stages it finds."""
 
 from __future__ import annotations
 
-from stages.evaluation.sweep import Cell, Sweep
+from stages.orchestration.cell import Cell
+from stages.orchestration.sweep import Sweep
 
 
 def test_a_method_a_domain_does_not_support_is_skipped_with_one_line_and_the_others_stay() -> None:
@@ -23,7 +24,7 @@ def test_a_domain_left_with_no_method_has_no_cell() -> None:
 
 
 def test_each_cell_trains_the_networks_its_methods_need_and_evaluates_after_them() -> None:
-    wall = Cell("wall", 0, ("htm", "sptm", "vf-mse"), "tiny", 1, "fp32")
+    wall = Cell.of("wall", 0, ("htm", "sptm", "vf-mse"), "tiny", 1, "fp32")
     stages = wall.stages()
     assert list(stages) == [
         "collect",
@@ -39,5 +40,5 @@ def test_each_cell_trains_the_networks_its_methods_need_and_evaluates_after_them
     for stage, needs in stages.items():
         assert set(needs) <= seen
         seen.add(stage)
-    arm = Cell("arm", 0, ("htm", "inverse"), "tiny", 1, "fp32").stages()
+    arm = Cell.of("arm", 0, ("htm", "inverse"), "tiny", 1, "fp32").stages()
     assert list(arm) == ["collect", "train-cpc", "train-inverse", "evaluate"]

@@ -14,7 +14,8 @@ from typing import Any
 
 from artifacts.store import Store
 from stages.core import progress
-from stages.evaluation.sweep import Cell, run_cell
+from stages.orchestration.cell import Cell
+from stages.orchestration.registry import run_cell
 
 CellResult = dict[str, dict[str, Any]]
 """Per stage of a cell, its outcome as `StageOutcome.as_json` gives it."""

@@ -10,8 +10,8 @@ from typing import Any
 from artifacts.store import Store
 from stages.core import progress
 from stages.core.ray_session import RETRIES, ray_session
-from stages.evaluation.sweep import Cell
-from stages.evaluation.sweep_local import CellResult, run_one
+from stages.orchestration.cell import Cell
+from stages.orchestration.sweep_local import CellResult, run_one
 
 
 def run_ray(

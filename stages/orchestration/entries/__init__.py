@@ -1,0 +1,1 @@
+"""One module per stage of the registry (`stages.orchestration.registry`)."""
