@@ -8,8 +8,8 @@ import mujoco
 import numpy as np
 
 from stages.domains.base import PlanScores, TaskLabels
+from stages.domains.block_scene import BlockScene
 from stages.domains.json_fields import read_pair
-from stages.domains.mujoco_scene import AGENT_GROUP, CameraRenderer, table_pixel, view_option
 from stages.domains.obstacle import geometry as geo
 from stages.domains.obstacle.scene import _XML
 from stages.domains.obstacle.scores import score_plan
@@ -27,22 +27,19 @@ EDGE_TOLERANCE = 1e-6
 """A block stopped at the table's edge may lie this far past it after float32 rounding."""
 
 
-class ObstacleDomain:
+class ObstacleDomain(BlockScene):
     """A kinematic square block that slides along, and never through, a chain of three capsules."""
 
     spec = SPEC
-    metres_per_pixel = 2 * geo.TABLE_HALF / SPEC.image_size
+    table_half = geo.TABLE_HALF
+    state_limit = geo.STATE_LIMIT
+    max_tries = geo.MAX_TRIES
 
     def __init__(self) -> None:
-        self.model = mujoco.MjModel.from_xml_string(_XML)
-        self.data = mujoco.MjData(self.model)
-        self._block_geom = self.model.geom("block").id
-        self._link_geoms = [self.model.geom(f"link{i}").id for i in range(3)]
-        self._link_mocaps = [int(self.model.body(f"link{i}").mocapid[0]) for i in range(3)]
-        self._block_qpos = [self.model.joint(axis).qposadr[0] for axis in ("x", "y")]
-        self._view = CameraRenderer(self.model, "top", SPEC.image_size)
-        self._with_block = view_option()
-        self._without_block = view_option(hide_groups=[AGENT_GROUP])
+        links = [f"link{i}" for i in range(3)]
+        super().__init__(_XML, links)
+        self._link_geoms = [self.model.geom(name).id for name in links]
+        self._link_mocaps = [int(self.model.body(name).mocapid[0]) for name in links]
         self._context = DEFAULT_CONTEXT.copy()
         self._state = np.array([geo.STATE_LIMIT, geo.STATE_LIMIT], np.float32)
         self._place_links()
@@ -50,18 +47,6 @@ class ObstacleDomain:
 
     def sample_context(self, rng: np.random.Generator) -> np.ndarray:
         return geo.sample_context(rng)
-
-    def sample_state(self, context: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        for _ in range(geo.MAX_TRIES):
-            state = rng.uniform(-geo.STATE_LIMIT, geo.STATE_LIMIT, size=2).astype(np.float32)
-            if not geo.overlaps(context, state):
-                return state
-        raise RuntimeError(f"no free state found next to the obstacle {context.tolist()}")
-
-    def sample_actions(self, rng: np.random.Generator, length: int) -> np.ndarray:
-        """Independent uniform displacements, one per step."""
-        bound = self.spec.action_bound
-        return rng.uniform(-bound, bound, size=(length, 2)).astype(np.float32)
 
     def sample_test_task(
         self, rng: np.random.Generator, index: int
@@ -77,20 +62,20 @@ class ObstacleDomain:
             return []
         return [f"the obstacle is outside what was trained on: {'; '.join(problems)}"]
 
+    def overlaps(self, context: np.ndarray, state: np.ndarray) -> bool:
+        return bool(geo.overlaps(context, state))
+
+    def obstacle_words(self, context: np.ndarray) -> str:
+        return "the obstacle"
+
+    def shown(self, state: np.ndarray) -> list[float]:
+        return np.round(state, 4).tolist()
+
+    def state_bound(self) -> float:
+        return geo.STATE_LIMIT + EDGE_TOLERANCE
+
     def plan_scores(self, plan: np.ndarray, context_image: np.ndarray, goal_image: np.ndarray) -> PlanScores:
         return score_plan(plan, context_image, goal_image)
-
-    def validate_state(self, context: np.ndarray, state: np.ndarray) -> str | None:
-        """An error message when ``state`` is off the table or overlaps the obstacle, else None."""
-        state = np.asarray(state, np.float64)
-        if state.shape != (2,) or not np.all(np.isfinite(state)):
-            return f"block position must be 2 finite numbers, got {state.tolist()}"
-        if np.any(np.abs(state) > geo.STATE_LIMIT + EDGE_TOLERANCE):
-            limit = geo.STATE_LIMIT
-            return f"block position {np.round(state, 4).tolist()} is outside [-{limit:g}, {limit:g}]^2"
-        if geo.overlaps(context, state):
-            return f"block at {np.round(state, 4).tolist()} overlaps the obstacle"
-        return None
 
     def reset(self, context: np.ndarray, state: np.ndarray) -> None:
         """Place the chain and the block; raises ValueError when the block position is invalid."""
@@ -131,32 +116,6 @@ class ObstacleDomain:
         self.data.qpos[self._block_qpos] = self._state
         mujoco.mj_kinematics(self.model, self.data)
 
-    def penetration(self) -> float:
-        """Deepest block-link penetration found by MuJoCo's collision detection (0.0 when apart)."""
-        mujoco.mj_forward(self.model, self.data)
-        links = set(self._link_geoms)
-        depths = [
-            -float(contact.dist)
-            for contact in self.data.contact[: self.data.ncon]
-            if self._block_geom in (contact.geom1, contact.geom2)
-            and ({int(contact.geom1), int(contact.geom2)} - {self._block_geom}) <= links
-        ]
-        return max([0.0, *depths])
-
-    def world_to_pixel(self, xy: np.ndarray) -> np.ndarray:
-        """Float (row, col) image coordinates, pixel centres at integers, of world points (..., 2)."""
-        return table_pixel(xy, geo.TABLE_HALF, self.metres_per_pixel)
-
-    def render(self) -> np.ndarray:
-        return self._view.render(self.data, self._with_block)
-
-    def render_context(self) -> np.ndarray:
-        return self._view.render(self.data, self._without_block)
-
-    def distance(self, state: np.ndarray, goal: np.ndarray) -> float:
-        gap = np.asarray(state, np.float64) - np.asarray(goal, np.float64)
-        return float(np.hypot(gap[0], gap[1]))
-
     def context_to_json(self, context: np.ndarray) -> dict[str, Any]:
         return {"joints_xy": [[float(x), float(y)] for x, y in geo.joints_of(context)]}
 
@@ -182,12 +141,3 @@ class ObstacleDomain:
                 f"'joints_xy' puts the obstacle off the table (joints must lie in [-{reach:g}, {reach:g}]^2)"
             )
         return context
-
-    def state_to_json(self, state: np.ndarray) -> dict[str, Any]:
-        return {"block_xy": [float(value) for value in state]}
-
-    def state_from_json(self, data: dict[str, Any]) -> np.ndarray:
-        return read_pair(data, "block_xy")
-
-    def close(self) -> None:
-        self._view.close()

@@ -8,8 +8,8 @@ import mujoco
 import numpy as np
 
 from stages.domains.base import PlanScores, TaskLabels
+from stages.domains.block_scene import BlockScene
 from stages.domains.json_fields import read_pair
-from stages.domains.mujoco_scene import AGENT_GROUP, CameraRenderer, table_pixel, view_option
 from stages.domains.wall.geometry import (
     CONTEXT_HIGH,
     CONTEXT_LOW,
@@ -27,39 +27,22 @@ from stages.domains.wall.spec import SPEC
 from stages.domains.wall.tasks import is_blocked, sample_task
 
 
-class WallDomain:
+class WallDomain(BlockScene):
     """A kinematic cube that slides along, and never through, an axis-aligned wall."""
 
     spec = SPEC
-    metres_per_pixel = 2 * TABLE_HALF / SPEC.image_size
+    table_half = TABLE_HALF
+    state_limit = STATE_LIMIT
+    max_tries = MAX_TRIES
 
     def __init__(self) -> None:
-        self.model = mujoco.MjModel.from_xml_string(_XML)
-        self.data = mujoco.MjData(self.model)
-        self._block_geom = self.model.geom("block").id
-        self._wall_geom = self.model.geom("wall").id
-        self._block_qpos = [self.model.joint(axis).qposadr[0] for axis in ("x", "y")]
-        self._view = CameraRenderer(self.model, "top", SPEC.image_size)
-        self._with_block = view_option()
-        self._without_block = view_option(hide_groups=[AGENT_GROUP])
+        super().__init__(_XML, ["wall"])
         self._context = np.zeros(2, np.float32)
         self._state = np.array([-0.5, 0.0], np.float32)
         self._sync()
 
     def sample_context(self, rng: np.random.Generator) -> np.ndarray:
         return rng.uniform(CONTEXT_LOW, CONTEXT_HIGH).astype(np.float32)
-
-    def sample_state(self, context: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        for _ in range(MAX_TRIES):
-            state = rng.uniform(-STATE_LIMIT, STATE_LIMIT, size=2).astype(np.float32)
-            if not overlaps(context, state):
-                return state
-        raise RuntimeError(f"no free state found next to wall at {context.tolist()}")
-
-    def sample_actions(self, rng: np.random.Generator, length: int) -> np.ndarray:
-        """Independent uniform displacements, one per step."""
-        bound = self.spec.action_bound
-        return rng.uniform(-bound, bound, size=(length, 2)).astype(np.float32)
 
     def sample_test_task(
         self, rng: np.random.Generator, index: int
@@ -73,19 +56,17 @@ class WallDomain:
     def context_warnings(self, context: np.ndarray) -> list[str]:
         return []
 
+    def overlaps(self, context: np.ndarray, state: np.ndarray) -> bool:
+        return bool(overlaps(context, state))
+
+    def obstacle_words(self, context: np.ndarray) -> str:
+        return f"the wall at {np.asarray(context).tolist()}"
+
+    def state_bound(self) -> float:
+        return float(np.float32(STATE_LIMIT))
+
     def plan_scores(self, plan: np.ndarray, context_image: np.ndarray, goal_image: np.ndarray) -> PlanScores:
         return score_plan(plan, context_image, goal_image)
-
-    def validate_state(self, context: np.ndarray, state: np.ndarray) -> str | None:
-        """An error message when ``state`` is off the table range or overlaps the wall, else None."""
-        state = np.asarray(state, np.float64)
-        if state.shape != (2,) or not np.all(np.isfinite(state)):
-            return f"block position must be 2 finite numbers, got {state.tolist()}"
-        if np.any(np.abs(state) > np.float32(STATE_LIMIT)):
-            return f"block position {state.tolist()} is outside [-{STATE_LIMIT:g}, {STATE_LIMIT:g}]^2"
-        if overlaps(context, state):
-            return f"block at {state.tolist()} overlaps the wall at {np.asarray(context).tolist()}"
-        return None
 
     def reset(self, context: np.ndarray, state: np.ndarray) -> None:
         """Place the wall and the block; raises ValueError when the block position is invalid."""
@@ -124,31 +105,6 @@ class WallDomain:
         self.data.qpos[self._block_qpos] = self._state
         mujoco.mj_forward(self.model, self.data)
 
-    def penetration(self) -> float:
-        """Deepest block-wall penetration found by MuJoCo's collision detection (0.0 when apart)."""
-        mujoco.mj_forward(self.model, self.data)
-        pair = {self._block_geom, self._wall_geom}
-        depths = [
-            -float(contact.dist)
-            for contact in self.data.contact[: self.data.ncon]
-            if {int(contact.geom1), int(contact.geom2)} == pair
-        ]
-        return max([0.0, *depths])
-
-    def world_to_pixel(self, xy: np.ndarray) -> np.ndarray:
-        """Float (row, col) image coordinates, pixel centres at integers, of world points (..., 2)."""
-        return table_pixel(xy, TABLE_HALF, self.metres_per_pixel)
-
-    def render(self) -> np.ndarray:
-        return self._view.render(self.data, self._with_block)
-
-    def render_context(self) -> np.ndarray:
-        return self._view.render(self.data, self._without_block)
-
-    def distance(self, state: np.ndarray, goal: np.ndarray) -> float:
-        gap = np.asarray(state, np.float64) - np.asarray(goal, np.float64)
-        return float(np.hypot(gap[0], gap[1]))
-
     def context_to_json(self, context: np.ndarray) -> dict[str, Any]:
         return {"wall_xy": [float(value) for value in context]}
 
@@ -157,12 +113,3 @@ class WallDomain:
         if np.any(np.abs(context) > (TABLE_HALF - WALL_HALF).astype(np.float32)):
             raise ValueError(f"'wall_xy' {context.tolist()} puts the wall off the table")
         return context
-
-    def state_to_json(self, state: np.ndarray) -> dict[str, Any]:
-        return {"block_xy": [float(value) for value in state]}
-
-    def state_from_json(self, data: dict[str, Any]) -> np.ndarray:
-        return read_pair(data, "block_xy")
-
-    def close(self) -> None:
-        self._view.close()
