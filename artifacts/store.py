@@ -20,6 +20,7 @@ import h5py
 
 from artifacts.errors import HtmError
 from artifacts.keys import artifact_id
+from artifacts.machine import machine, source_commit
 from artifacts.owned_lock import owned_lock
 
 HTM_FORMAT = "1.1"
@@ -196,6 +197,8 @@ class Store:
                     "id": artifact_id(kind, key),
                     "created": datetime.now(UTC).isoformat(timespec="seconds"),
                     "htm_version": htm_version(),
+                    "machine": machine(),
+                    "commit": source_commit(),
                     **attrs,
                 }
                 stamp.setdefault("seconds", time.perf_counter() - started)

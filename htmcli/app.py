@@ -19,6 +19,7 @@ from htmcli import (
     maintenance,
     offline,
     planning,
+    results,
     sweep,
     train,
 )
@@ -53,6 +54,7 @@ COMMANDS: dict[str, Callable[..., None]] = {
     "evaluate-offline": offline.evaluate_offline_command,
     "run": evaluation.run_command,
     "report": evaluation.report_command,
+    "results": results.results_command,
     "sweep": sweep.sweep_command,
     "ls": inspect.ls_command,
     "show": inspect.show_command,

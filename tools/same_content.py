@@ -1,9 +1,9 @@
 """Whether two artifacts hold the same content: every group, dataset (shape, dtype, values) and attribute,
 and how each dataset is stored (chunk shape, filters, and the stored bytes of every chunk).
 
-Root attributes that record when and how long a file was written (`created`, `seconds`) are shown but not
-compared, nor are those named with --ignore (such as `inputs`, which holds the paths of the inputs, for
-artifacts made in two stores). Exits 0 when the content is the same, 1 otherwise.
+Root attributes that record when, how long and from which commit a file was written (`created`, `seconds`,
+`commit`) are shown but not compared, nor are those named with --ignore (such as `inputs`, which holds the
+paths of the inputs, for artifacts made in two stores). Exits 0 when the content is the same, 1 otherwise.
 
     python tools/same_content.py A.h5 B.h5 [--ignore inputs]
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 from artifacts.h5io import stored_chunks
 
-WHEN_WRITTEN = ("created", "seconds")
+WHEN_WRITTEN = ("created", "seconds", "commit")
 STORAGE = ("chunks", "compression", "compression_opts", "shuffle", "fletcher32", "fillvalue")
 
 

@@ -80,6 +80,7 @@ def test_a_tiny_sweep_gives_the_same_artifacts_on_every_executor(tiny_pipeline, 
     assert artifact_ids(again.stdout) == artifact_ids(first.stdout)
     assert all(o["cached"] for stages in json.loads(again.stdout)["cells"].values() for o in stages.values())
     assert htm_in_process("verify", store=store).returncode == 0
+    check_results_page(store, tmp_path, cells)
 
     on_ray = tiny_pipeline.copy_store(tmp_path / "ray").root
     ray, killed = sweep_with_workers_killed(on_ray)
@@ -88,6 +89,29 @@ def test_a_tiny_sweep_gives_the_same_artifacts_on_every_executor(tiny_pipeline, 
     assert artifact_ids(ray.stdout) == artifact_ids(first.stdout)
     assert not json.loads(ray.stdout)["cells"]["arm seed 0"]["evaluate"]["cached"]
     assert htm_in_process("verify", store=on_ray).returncode == 0
+
+
+def check_results_page(store: Path, tmp_path: Path, cells: dict) -> None:
+    """`htm results` writes the template's tables from the sweep's store, the same each time."""
+    template = tmp_path / "template.md"
+    template.write_text(
+        "# Results\n\nBlock-wall:\n\n<!-- htm:table wall -->\n\nArm:\n\n<!-- htm:table arm -->\n"
+    )
+    pages = [tmp_path / f"results-{i}.md" for i in range(2)]
+    for page in pages:
+        written = htm_in_process("results", "--template", str(template), "--out", str(page), store=store)
+        assert written.returncode == 0, written.stderr
+    text = pages[0].read_text()
+    assert text == pages[1].read_text() and "<!-- htm:table" not in text
+    for domain in ("wall", "arm"):
+        assert f"{cells[f'{domain} seed 0']['evaluate']['id']} (seed 0)" in text
+    assert text.count("| inverse |") == 2 and "commit" in text and "cores" in text
+    missing = tmp_path / "missing.md"
+    missing.write_text("<!-- htm:table maze -->\n")
+    refused = htm_in_process(
+        "results", "--template", str(missing), "--out", str(tmp_path / "x.md"), store=store
+    )
+    assert refused.returncode == 1 and "no evaluation of maze" in refused.stderr
 
 
 @pytest.mark.slow

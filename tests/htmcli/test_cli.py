@@ -32,7 +32,21 @@ STAGE_COMMANDS = [
     "import",
     "evaluate-offline",
 ]
-OTHER_COMMANDS = ["task", "export", "evaluate", "run", "report", "sweep", "ls", "show", "verify", "gc", "rm", "doctor"]
+OTHER_COMMANDS = [
+    "task",
+    "export",
+    "results",
+    "evaluate",
+    "run",
+    "report",
+    "sweep",
+    "ls",
+    "show",
+    "verify",
+    "gc",
+    "rm",
+    "doctor",
+]
 REGISTERED = get_command(app).commands  # type: ignore[attr-defined]
 
 
