@@ -1,6 +1,6 @@
 """The stages that `htm run` and `htm sweep` chain, one entry each: which stages it needs, its identity
 (cache key) from their artifacts, how to compute it, and what stands cached. Adding a stage to the chain is
-its entry's module and one line of `STAGES`."""
+its entry's module (`entries/<stage>.py`, with its `ENTRY`) and one line of `STAGES`."""
 
 from __future__ import annotations
 
@@ -36,26 +36,23 @@ class StageEntry:
         return store.find(spec.kind, spec.key)
 
 
-def _entries() -> tuple[StageEntry, ...]:
-    from stages.orchestration.entries import (
-        collect,
-        evaluate,
-        train_classifier,
-        train_cpc,
-        train_cvae,
-        train_inverse,
-        train_video,
-    )
+STAGES = (
+    "collect",
+    "train_cvae",
+    "train_cpc",
+    "train_inverse",
+    "train_classifier",
+    "train_video",
+    "build_memory",
+    "evaluate",
+)
+"""The entry modules under `stages.orchestration.entries`, in an order that puts each after those it needs."""
 
-    return (
-        collect.ENTRY,
-        train_cvae.ENTRY,
-        train_cpc.ENTRY,
-        train_inverse.ENTRY,
-        train_classifier.ENTRY,
-        train_video.ENTRY,
-        evaluate.ENTRY,
-    )
+
+def _entries() -> tuple[StageEntry, ...]:
+    from importlib import import_module
+
+    return tuple(import_module(f"stages.orchestration.entries.{name}").ENTRY for name in STAGES)
 
 
 def stages_of(cell: Cell) -> dict[str, StageEntry]:

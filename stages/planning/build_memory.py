@@ -84,14 +84,8 @@ def _read_range(observations: h5py.Dataset, part: range) -> np.ndarray:
     return np.concatenate(out)
 
 
-def build_memory(
-    store: Store,
-    dataset: ArtifactInfo,
-    connectivity_info: ArtifactInfo,
-    config: GraphConfig,
-    device: torch.device,
-    force: bool = False,
-) -> StageOutcome:
+def memory_spec(dataset: ArtifactInfo, connectivity_info: ArtifactInfo, config: GraphConfig) -> StageSpec:
+    """The memory graph's identity: the dataset, the energy model and the shortcut settings."""
     if config.memory_shortcuts not in SHORTCUTS:
         raise HtmError(
             f"unknown --memory-shortcuts {config.memory_shortcuts!r}; choose one of {', '.join(SHORTCUTS)}"
@@ -101,14 +95,19 @@ def build_memory(
         "shortcuts": config.memory_shortcuts,
         "candidates": config.memory_candidates,
     }
-    spec = StageSpec(
-        "build-memory",
-        "memory",
-        VERSION,
-        params,
-        {"dataset": dataset, "connectivity": connectivity_info},
-        dataset.domain,
-    )
+    inputs = {"dataset": dataset, "connectivity": connectivity_info}
+    return StageSpec("build-memory", "memory", VERSION, params, inputs, dataset.domain)
+
+
+def build_memory(
+    store: Store,
+    dataset: ArtifactInfo,
+    connectivity_info: ArtifactInfo,
+    config: GraphConfig,
+    device: torch.device,
+    force: bool = False,
+) -> StageOutcome:
+    spec = memory_spec(dataset, connectivity_info, config)
 
     @torch.no_grad()
     def compute(work: Work) -> Writer:
