@@ -42,3 +42,10 @@ def test_each_cell_trains_the_networks_its_methods_need_and_evaluates_after_them
         seen.add(stage)
     arm = Cell.of("arm", 0, ("htm", "inverse"), "tiny", 1, "fp32").stages()
     assert list(arm) == ["collect", "train-cpc", "train-inverse", "evaluate"]
+
+
+def test_a_cell_that_plans_on_a_memory_graph_builds_it_as_a_stage_before_evaluating() -> None:
+    arm = Cell.of("arm", 0, ("htm",), "quick", 1, "fp32").stages()
+    assert list(arm) == ["collect", "train-cpc", "train-inverse", "build-memory", "evaluate"]
+    assert arm["build-memory"] == ("collect", "train-cpc")
+    assert "build-memory" not in Cell.of("arm", 0, ("htm",), "tiny", 1, "fp32").stages()
