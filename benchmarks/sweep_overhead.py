@@ -18,12 +18,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from artifacts.store import Store
+from stages.core.device import choose_device
 from stages.core.precision import resolve as resolve_precision
 from stages.methods import parse_methods
 from stages.orchestration.registry import run_cell
 from stages.orchestration.sweep import Sweep
 from stages.orchestration.sweep_local import CellResult, default_workers, run_local
-from stages.training.loop import choose_device
 
 Results = dict[str, CellResult]
 """Per cell label, per stage, the stage's outcome as `htm sweep` reports it (its artifact id among it)."""

@@ -84,6 +84,6 @@ def checked_domain(name: str) -> str:
 def device(name: str) -> torch.device:
     if name not in DEVICES:
         raise HtmError(f"unknown device {name!r}; choose one of {', '.join(DEVICES)}")
-    from stages.training.loop import choose_device
+    from stages.core.device import choose_device
 
     return choose_device(name)

@@ -24,7 +24,7 @@ def run_chunk(
     """In a Ray worker: the method's episodes of these tasks, its torch on one thread."""
     import torch
 
-    from stages.training.loop import choose_device
+    from stages.core.device import choose_device
 
     torch.set_num_threads(1)
     context = MethodContext(Store(Path(root)), models, settings, choose_device(device_name))

@@ -31,7 +31,7 @@ def run_one(root: str, cell: Cell, device_name: str, threads: int) -> CellResult
     (`auto` resolved where the cell runs)."""
     import torch
 
-    from stages.training.loop import choose_device
+    from stages.core.device import choose_device
 
     torch.set_num_threads(threads)
     outcomes = run_cell(Store(Path(root)), cell, choose_device(device_name))

@@ -38,15 +38,6 @@ def is_follower() -> bool:
     return world_size() > 1 and rank() != 0
 
 
-def local_device(device: torch.device) -> torch.device:
-    """On CUDA, this process's own GPU (`LOCAL_RANK`); the device unchanged otherwise."""
-    import torch
-
-    if world_size() > 1 and device.type == "cuda" and device.index is None:
-        return torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")))
-    return device
-
-
 def start(device: torch.device) -> None:
     """Joins the process group of the `torchrun` launch (once)."""
     import torch.distributed as dist

@@ -33,16 +33,6 @@ class TrainResult:
     """Seconds the interrupted runs it continued from had trained, up to the checkpoint."""
 
 
-def choose_device(name: str) -> torch.device:
-    if name == "auto":
-        return distributed.local_device(torch.device("cuda" if torch.cuda.is_available() else "cpu"))
-    if name == "cuda" and not torch.cuda.is_available():
-        from artifacts.errors import HtmError
-
-        raise HtmError("--device cuda was asked for but no CUDA device is visible; use --device cpu or auto")
-    return distributed.local_device(torch.device(name))
-
-
 def _save(path: Path, state: dict) -> None:
     tmp = path.with_suffix(".tmp")
     try:

@@ -4,6 +4,10 @@ the plans against the data, export."""
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import cv2
@@ -11,7 +15,7 @@ import numpy as np
 import pytest
 
 from tests.helpers import assert_one_line_error, htm
-from tests.stages.interchange.recordings import dot_episodes, write_ogbench
+from tests.stages.interchange.recordings import dot_episodes, write_folder, write_ogbench
 
 
 @pytest.mark.slow
@@ -58,3 +62,34 @@ def test_an_imported_recording_plans_and_is_judged_offline(tmp_path: Path) -> No
     np.testing.assert_allclose(
         np.loadtxt(out / "episode_00005" / "actions.csv", delimiter=","), episodes[5].actions
     )
+
+
+@pytest.mark.slow
+def test_an_import_killed_halfway_leaves_no_artifact_and_runs_again(tmp_path: Path) -> None:
+    store = tmp_path / "store"
+    source = write_folder(dot_episodes((60,) * 60), tmp_path / "recording")
+    command = [
+        sys.executable,
+        "-m",
+        "htmcli",
+        "import",
+        str(source),
+        "--format",
+        "folder",
+        "--store",
+        str(store),
+    ]
+    started = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while not list((store / "dataset").glob("*.partial")) and time.monotonic() < deadline:
+        if started.poll() is not None:
+            pytest.fail("the import finished before it could be killed")
+        time.sleep(0.01)
+    started.send_signal(signal.SIGKILL)
+    started.wait()
+    assert not list((store / "dataset").glob("*.h5"))
+    again = htm("import", str(source), "--format", "folder", "--json", store=store)
+    assert again.returncode == 0, again.stderr
+    assert not json.loads(again.stdout)["cached"] and json.loads(again.stdout)["episodes"] == 60
+    assert not list((store / "dataset").glob("*.partial"))
+    assert htm("verify", store=store).returncode == 0

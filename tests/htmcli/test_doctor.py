@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 from collections.abc import Callable
 from importlib import metadata
@@ -46,7 +47,7 @@ def test_the_shipped_pins_name_the_documented_mujoco_and_every_dependency() -> N
     assert PINS["metaworld"] == "3.1.1"
     pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
     declared = pyproject["project"]["dependencies"] + pyproject["project"]["optional-dependencies"]["dev"]
-    names = {requirement.split(">")[0].split("<")[0].split("=")[0].strip() for requirement in declared}
+    names = {re.split(r"[\[<>=]", requirement)[0].strip() for requirement in declared}
     assert names <= set(PINS)
 
 

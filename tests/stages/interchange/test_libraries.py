@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import warnings
 from pathlib import Path
 
 import cv2
@@ -113,14 +114,16 @@ def test_a_minari_dataset_imports_with_its_dict_observations(
         )
         for i, e in enumerate(episodes)
     ]
-    minari.create_dataset_from_buffers(
-        "dot/play-v0",
-        buffers,
-        observation_space=space,
-        action_space=gym.spaces.Box(-2, 2, (2,), np.float32),
-        algorithm_name="random",
-        jpeg_encoding=False,
-    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # Minari's warnings of metadata a test has no use for
+        minari.create_dataset_from_buffers(
+            "dot/play-v0",
+            buffers,
+            observation_space=space,
+            action_space=gym.spaces.Box(-2, 2, (2,), np.float32),
+            algorithm_name="random",
+            jpeg_encoding=False,
+        )
     source = tmp_path / "minari" / "dot" / "play-v0"
     info = import_dataset(store, "minari", source, ImportConfig(length=5)).info
     with h5py.File(info.path, "r") as f:
