@@ -27,6 +27,7 @@ from stages.domains.insertion.shapes import (
     symmetries,
 )
 from stages.domains.insertion.spec import CONTEXT_DIM, SPEC
+from stages.domains.json_fields import read_numbers
 
 MAX_TRIES = 10_000
 MIN_EASY_DISTANCE = 0.2
@@ -66,16 +67,7 @@ def _seed_of(*arrays: np.ndarray) -> int:
 
 
 def _pose(data: Any, key: str) -> np.ndarray:
-    if not isinstance(data, dict) or key not in data:
-        raise ValueError(f"missing key {key!r}")
-    value = data[key]
-    try:
-        pose = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{key!r} must be a list of 3 numbers [x, y, yaw], got {value!r}") from error
-    if pose.shape != (3,) or not np.all(np.isfinite(pose)):
-        raise ValueError(f"{key!r} must be a list of 3 finite numbers [x, y, yaw], got {value!r}")
-    return pose.astype(np.float32)
+    return read_numbers(data, key, 3, "[x, y, yaw]")
 
 
 def _cells(data: Any) -> np.ndarray:
