@@ -179,6 +179,38 @@ def test_encoder_cost_prints_a_row_per_encoder_with_the_first_as_reference(capsy
     assert all(float(row[3]) > 0 and float(row[5]) > 0 for row in rows)
 
 
+def test_arithmetic_rate_counts_each_networks_flops_and_rate_against_a_matmul(capsys) -> None:
+    arithmetic_rate = script("benchmarks", "arithmetic_rate")
+    argv = [
+        "--preset",
+        "tiny",
+        "--precisions",
+        "fp32",
+        "--batch",
+        "4",
+        "--repeats",
+        "1",
+        "--matmul-size",
+        "64",
+    ]
+    threads = torch.get_num_threads()
+    assert arithmetic_rate.main(argv) == 0
+    assert torch.get_num_threads() == threads
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("fp32, 1 thread(s): matmul 64^2")
+    rows = {line.rsplit(maxsplit=4)[0]: line.rsplit(maxsplit=4)[1:] for line in lines[2:]}
+    assert set(rows) == {
+        "cvae decode (sample)",
+        "cvae train step",
+        "cpc embed",
+        "cpc train step",
+        "inverse forward",
+        "inverse train step",
+    }
+    assert all(float(value) > 0 for row in rows.values() for value in row)
+    assert float(rows["cvae train step"][0]) > float(rows["cvae decode (sample)"][0])  # backward adds work
+
+
 @pytest.mark.slow
 def test_peak_memory_measures_collection_and_training_with_and_without_a_budget(capsys) -> None:
     peak_memory = script("benchmarks", "peak_memory")

@@ -1,0 +1,180 @@
+"""What each network costs in arithmetic and how fast this CPU runs it: per image, the FLOPs of a forward
+pass (and of a training step, forward and backward), the achieved GFLOP/s, and their ratio to the rate of a
+square matmul measured in the same run, in float32 and bfloat16. FLOPs are counted by
+`torch.utils.flop_counter` (matrix products and convolutions; elementwise work is not counted).
+
+    python benchmarks/arithmetic_rate.py [--preset quick] [--threads 1] [--precisions fp32 bf16]
+        [--batch 64] [--repeats 5] [--matmul-size 1024]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch.utils.flop_counter import FlopCounterMode
+
+from stages.core.config import CollectConfig, CpcConfig, CvaeConfig, InverseConfig
+from stages.core.precision import autocast, prepare
+from stages.data.datasets import Frames
+from stages.nets.connectivity import Connectivity
+from stages.nets.cvae import CVAE
+from stages.nets.inverse import InverseModel
+from stages.settings.presets import preset_config
+from stages.training.cpc_banks import Banks
+from stages.training.cpc_losses import cpc_step
+from stages.training.train_cvae import cvae_step
+from stages.training.train_inverse import inverse_step
+
+CPU = torch.device("cpu")
+SIZE = 32
+
+
+@dataclass(frozen=True)
+class Part:
+    name: str
+    images: int
+    """Images one call handles (the rate is per image)."""
+    call: Callable[[], object]
+
+
+def counted_flops(call: Callable[[], object]) -> int:
+    with FlopCounterMode(display=False) as counter:
+        call()
+    return int(counter.get_total_flops())
+
+
+def median_seconds(call: Callable[[], object], repeats: int) -> float:
+    call()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def matmul_rate(size: int, dtype: torch.dtype, repeats: int) -> float:
+    a, b = torch.randn(size, size, dtype=dtype), torch.randn(size, size, dtype=dtype)
+    return 2 * size**3 / median_seconds(lambda: a @ b, repeats) / 1e9
+
+
+def random_frames(config: CollectConfig) -> Frames:
+    rng = np.random.default_rng(0)
+    shape = (config.n_contexts, config.n_trajectories, config.trajectory_length + 1, 3, SIZE, SIZE)
+    observations = torch.from_numpy(rng.integers(0, 256, shape, dtype=np.uint8))
+    contexts = torch.from_numpy(rng.integers(0, 256, (config.n_contexts, 3, SIZE, SIZE), dtype=np.uint8))
+    actions = torch.from_numpy(
+        rng.uniform(-1, 1, (*shape[:2], config.trajectory_length, 2)).astype(np.float32)
+    )
+    return Frames(observations, contexts, actions, {"action_dim": 2, "action_bound": 1.0})
+
+
+def training_step(model: torch.nn.Module, step: Callable, precision: str) -> Callable[[], object]:
+    """One update as the training loop runs it: the loss under autocast, backward, Adam."""
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-4)
+    rng = np.random.default_rng(0)
+
+    def update() -> None:
+        optimizer.zero_grad(set_to_none=True)
+        with autocast(precision, CPU):
+            loss = step(rng, 0.5)
+        loss.backward()
+        optimizer.step()
+
+    return update
+
+
+def parts(preset: str, precision: str, batch: int) -> list[Part]:
+    frames = random_frames(preset_config(CollectConfig, preset))
+    cvae_cfg, cpc_cfg = preset_config(CvaeConfig, preset), preset_config(CpcConfig, preset)
+    inv_cfg = preset_config(InverseConfig, preset)
+    torch.manual_seed(0)
+    cvae = prepare(CVAE(SIZE, cvae_cfg.latent_dim, cvae_cfg.channels), precision)
+    cpc = prepare(Connectivity(SIZE, cpc_cfg.z_dim, cpc_cfg.channels), precision)
+    inverse = prepare(InverseModel(SIZE, inv_cfg.channels, 2, 1.0), precision)
+    images, context = torch.rand(batch, 3, SIZE, SIZE), torch.rand(1, 3, SIZE, SIZE)
+    bank = frames.observations[:, 0].clone()
+    banks = Banks(bank, bank.flip(1), bank[:, :16])
+    cpc_images = cpc_cfg.contexts_per_batch * (
+        2 * cpc_cfg.anchors_per_context
+        + cpc_cfg.negatives
+        + cpc_cfg.hallucinated_negatives
+        + 2 * cpc_cfg.plausibility_samples
+    )
+
+    def inference(call: Callable[[], object]) -> Callable[[], object]:
+        def run() -> object:
+            with torch.no_grad(), autocast(precision, CPU):
+                return call()
+
+        return run
+
+    return [
+        Part("cvae decode (sample)", batch, inference(lambda: cvae.sample(context, batch))),
+        Part(
+            "cvae train step",
+            cvae_cfg.batch_size,
+            training_step(cvae, cvae_step(cvae, frames, cvae_cfg, CPU), precision),
+        ),
+        Part("cpc embed", batch, inference(lambda: cpc.embed(images, context.expand(batch, -1, -1, -1)))),
+        Part(
+            "cpc train step",
+            cpc_images,
+            training_step(cpc, cpc_step(cpc, frames, bank, banks, cpc_cfg, CPU), precision),
+        ),
+        Part(
+            "inverse forward",
+            batch,
+            inference(lambda: inverse(images, images, context.expand(batch, -1, -1, -1))),
+        ),
+        Part(
+            "inverse train step",
+            inv_cfg.batch_size,
+            training_step(inverse, inverse_step(inverse, frames, inv_cfg, CPU), precision),
+        ),
+    ]
+
+
+def _rate_row(part: Part, reference: float, repeats: int) -> str:
+    flops = counted_flops(part.call)
+    seconds = median_seconds(part.call, repeats)
+    rate = flops / seconds / 1e9
+    return (
+        f"{part.name:22s} {flops / part.images / 1e6:10.1f} {part.images / seconds:10.0f} "
+        f"{rate:9.1f} {rate / reference:7.2f}"
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--preset", default="quick")
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--precisions", nargs="+", default=["fp32", "bf16"])
+    parser.add_argument("--batch", type=int, default=64)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--matmul-size", type=int, default=1024)
+    args = parser.parse_args(argv)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(args.threads)
+    try:
+        for precision in args.precisions:
+            dtype = torch.bfloat16 if precision == "bf16" else torch.float32
+            reference = matmul_rate(args.matmul_size, dtype, args.repeats)
+            print(
+                f"{precision}, {args.threads} thread(s): matmul {args.matmul_size}^2 {reference:.1f} GFLOP/s"
+            )
+            print(f"{'part':22s} {'MFLOP/img':>10s} {'images/s':>10s} {'GFLOP/s':>9s} {'/matmul':>7s}")
+            for part in parts(args.preset, precision, args.batch):
+                print(_rate_row(part, reference, args.repeats))
+    finally:
+        torch.set_num_threads(threads)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
