@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 import pytest
 
-from tests.helpers import assert_one_line_error, htm
+from tests.helpers import assert_one_line_error, htm, htm_in_process
 from tests.stages.interchange.recordings import dot_episodes, write_folder, write_ogbench
 
 
@@ -27,7 +27,9 @@ def test_an_imported_recording_plans_and_is_judged_offline(tmp_path: Path) -> No
     assert imported.returncode == 0, imported.stderr
     dataset = json.loads(imported.stdout)
     assert (dataset["domain"], dataset["episodes"], dataset["held_out_episodes"]) == ("imported", 6, 2)
-    again = htm("import", str(source), "--format", "ogbench", "--held-out", "2", "--json", store=store)
+    again = htm_in_process(
+        "import", str(source), "--format", "ogbench", "--held-out", "2", "--json", store=store
+    )
     assert json.loads(again.stdout)["cached"] and json.loads(again.stdout)["id"] == dataset["id"]
 
     trained = htm("train-cpc", "--preset", "tiny", "--json", store=store)
@@ -51,11 +53,11 @@ def test_an_imported_recording_plans_and_is_judged_offline(tmp_path: Path) -> No
         and Path(summary["plans"]).is_file()
     )
 
-    execute = htm("evaluate", "--domain", "imported", store=store)
+    execute = htm_in_process("evaluate", "--domain", "imported", store=store)
     assert_one_line_error(execute, "unknown domain 'imported'")
 
     out = tmp_path / "exported"
-    exported = htm("export", dataset["id"], "--format", "folder", "--out", str(out), store=store)
+    exported = htm_in_process("export", dataset["id"], "--format", "folder", "--out", str(out), store=store)
     assert exported.returncode == 0, exported.stderr
     exported_lengths = [len(list(p.glob("*.png"))) for p in sorted(out.glob("episode_*"))]
     assert exported_lengths == [12, 11, 12, 13, 12, 12]  # the source's episodes, held-out ones included
