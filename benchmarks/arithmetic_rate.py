@@ -4,7 +4,7 @@ square matmul measured in the same run, in float32 and bfloat16. FLOPs are count
 `torch.utils.flop_counter` (matrix products and convolutions; elementwise work is not counted).
 
     python benchmarks/arithmetic_rate.py [--preset quick] [--threads 1] [--precisions fp32 bf16]
-        [--batch 64] [--repeats 5] [--matmul-size 1024]
+        [--batch 64] [--repeats 5] [--matmul-size 1024] [--channels-last]
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ def training_step(model: torch.nn.Module, step: Callable, precision: str) -> Cal
     return update
 
 
-def parts(preset: str, precision: str, batch: int) -> list[Part]:
+def parts(preset: str, precision: str, batch: int, channels_last: bool = False) -> list[Part]:
     frames = random_frames(preset_config(CollectConfig, preset))
     cvae_cfg, cpc_cfg = preset_config(CvaeConfig, preset), preset_config(CpcConfig, preset)
     inv_cfg = preset_config(InverseConfig, preset)
@@ -98,6 +98,10 @@ def parts(preset: str, precision: str, batch: int) -> list[Part]:
     cpc = prepare(Connectivity(SIZE, cpc_cfg.z_dim, cpc_cfg.channels), precision)
     inverse = prepare(InverseModel(SIZE, inv_cfg.channels, 2, 1.0), precision)
     images, context = torch.rand(batch, 3, SIZE, SIZE), torch.rand(1, 3, SIZE, SIZE)
+    if channels_last:
+        for model in (cvae, cpc, inverse):
+            model.to(memory_format=torch.channels_last)
+        images, context = (t.contiguous(memory_format=torch.channels_last) for t in (images, context))
     bank = frames.observations[:, 0].clone()
     banks = Banks(bank, bank.flip(1), bank[:, :16])
     cpc_images = cpc_cfg.contexts_per_batch * (
@@ -158,6 +162,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--batch", type=int, default=64)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--matmul-size", type=int, default=1024)
+    parser.add_argument(
+        "--channels-last", action="store_true", help="networks and inputs in channels-last memory format"
+    )
     args = parser.parse_args(argv)
     threads = torch.get_num_threads()
     torch.set_num_threads(args.threads)
@@ -169,7 +176,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{precision}, {args.threads} thread(s): matmul {args.matmul_size}^2 {reference:.1f} GFLOP/s"
             )
             print(f"{'part':22s} {'MFLOP/img':>10s} {'images/s':>10s} {'GFLOP/s':>9s} {'/matmul':>7s}")
-            for part in parts(args.preset, precision, args.batch):
+            for part in parts(args.preset, precision, args.batch, args.channels_last):
                 print(_rate_row(part, reference, args.repeats))
     finally:
         torch.set_num_threads(threads)
