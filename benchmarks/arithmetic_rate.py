@@ -100,7 +100,7 @@ def parts(preset: str, precision: str, batch: int, channels_last: bool = False) 
     images, context = torch.rand(batch, 3, SIZE, SIZE), torch.rand(1, 3, SIZE, SIZE)
     if channels_last:
         for model in (cvae, cpc, inverse):
-            model.to(memory_format=torch.channels_last)
+            model.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
         images, context = (t.contiguous(memory_format=torch.channels_last) for t in (images, context))
     bank = frames.observations[:, 0].clone()
     banks = Banks(bank, bank.flip(1), bank[:, :16])

@@ -34,6 +34,9 @@ def test_an_imported_recording_plans_and_is_judged_offline(tmp_path: Path) -> No
 
     trained = htm("train-cpc", "--preset", "tiny", "--json", store=store)
     assert trained.returncode == 0, trained.stderr
+    follower = htm("train-inverse", "--preset", "tiny", "--json", store=store)
+    assert follower.returncode == 0, follower.stderr
+    assert json.loads(follower.stdout)["action_error"] >= 0.0
     start, goal = tmp_path / "start.png", tmp_path / "goal.png"
     for path, frame in ((start, episodes[0].frames[0]), (goal, episodes[0].frames[-1])):
         cv2.imwrite(str(path), cv2.cvtColor(cv2.resize(frame[:, 4:44], (64, 64)), cv2.COLOR_RGB2BGR))
