@@ -10,17 +10,15 @@ square matmul measured in the same run, in float32 and bfloat16. FLOPs are count
 from __future__ import annotations
 
 import argparse
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-import numpy as np
 import torch
+from throughput import median_seconds, random_frames, training_update
 from torch.utils.flop_counter import FlopCounterMode
 
 from stages.core.config import CollectConfig, CpcConfig, CvaeConfig, InverseConfig
 from stages.core.precision import autocast, prepare
-from stages.data.datasets import Frames
 from stages.nets.connectivity import Connectivity
 from stages.nets.cvae import CVAE
 from stages.nets.inverse import InverseModel
@@ -48,49 +46,13 @@ def counted_flops(call: Callable[[], object]) -> int:
     return int(counter.get_total_flops())
 
 
-def median_seconds(call: Callable[[], object], repeats: int) -> float:
-    call()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        call()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
-
-
 def matmul_rate(size: int, dtype: torch.dtype, repeats: int) -> float:
     a, b = torch.randn(size, size, dtype=dtype), torch.randn(size, size, dtype=dtype)
     return 2 * size**3 / median_seconds(lambda: a @ b, repeats) / 1e9
 
 
-def random_frames(config: CollectConfig) -> Frames:
-    rng = np.random.default_rng(0)
-    shape = (config.n_contexts, config.n_trajectories, config.trajectory_length + 1, 3, SIZE, SIZE)
-    observations = torch.from_numpy(rng.integers(0, 256, shape, dtype=np.uint8))
-    contexts = torch.from_numpy(rng.integers(0, 256, (config.n_contexts, 3, SIZE, SIZE), dtype=np.uint8))
-    actions = torch.from_numpy(
-        rng.uniform(-1, 1, (*shape[:2], config.trajectory_length, 2)).astype(np.float32)
-    )
-    return Frames(observations, contexts, actions, {"action_dim": 2, "action_bound": 1.0})
-
-
-def training_step(model: torch.nn.Module, step: Callable, precision: str) -> Callable[[], object]:
-    """One update as the training loop runs it: the loss under autocast, backward, Adam."""
-    optimizer = torch.optim.Adam(model.parameters(), lr=1e-4)
-    rng = np.random.default_rng(0)
-
-    def update() -> None:
-        optimizer.zero_grad(set_to_none=True)
-        with autocast(precision, CPU):
-            loss = step(rng, 0.5)
-        loss.backward()
-        optimizer.step()
-
-    return update
-
-
 def parts(preset: str, precision: str, batch: int, channels_last: bool = False) -> list[Part]:
-    frames = random_frames(preset_config(CollectConfig, preset))
+    frames = random_frames(preset_config(CollectConfig, preset), SIZE)
     cvae_cfg, cpc_cfg = preset_config(CvaeConfig, preset), preset_config(CpcConfig, preset)
     inv_cfg = preset_config(InverseConfig, preset)
     torch.manual_seed(0)
@@ -123,13 +85,13 @@ def parts(preset: str, precision: str, batch: int, channels_last: bool = False) 
         Part(
             "cvae train step",
             cvae_cfg.batch_size,
-            training_step(cvae, cvae_step(cvae, frames, cvae_cfg, CPU), precision),
+            training_update(cvae, cvae_step(cvae, frames, cvae_cfg, CPU), precision),
         ),
         Part("cpc embed", batch, inference(lambda: cpc.embed(images, context.expand(batch, -1, -1, -1)))),
         Part(
             "cpc train step",
             cpc_images,
-            training_step(cpc, cpc_step(cpc, frames, bank, banks, cpc_cfg, CPU), precision),
+            training_update(cpc, cpc_step(cpc, frames, bank, banks, cpc_cfg, CPU), precision),
         ),
         Part(
             "inverse forward",
@@ -139,7 +101,7 @@ def parts(preset: str, precision: str, batch: int, channels_last: bool = False) 
         Part(
             "inverse train step",
             inv_cfg.batch_size,
-            training_step(inverse, inverse_step(inverse, frames, inv_cfg, CPU), precision),
+            training_update(inverse, inverse_step(inverse, frames, inv_cfg, CPU), precision),
         ),
     ]
 

@@ -92,13 +92,11 @@ def random_frames(config: CollectConfig, image_size: int) -> Frames:
     return Frames(observations, contexts, actions, {"action_dim": 2, "action_bound": 1.0})
 
 
-def steps_per_second(
-    model: torch.nn.Module,
-    step: Callable[[np.random.Generator, float], torch.Tensor],
-    precision: str,
-    steps: int,
-) -> float:
-    """Updates per second of one training loop's step, as `stages.training.train` runs it."""
+def training_update(
+    model: torch.nn.Module, step: Callable[[np.random.Generator, float], torch.Tensor], precision: str
+) -> Callable[[], None]:
+    """One update of a training loop's step as `stages.training.train` runs it: the loss under autocast,
+    backward, Adam."""
     optimizer = torch.optim.Adam(model.parameters(), lr=1e-4)
     rng = np.random.default_rng(0)
 
@@ -109,6 +107,17 @@ def steps_per_second(
         loss.backward()
         optimizer.step()
 
+    return update
+
+
+def steps_per_second(
+    model: torch.nn.Module,
+    step: Callable[[np.random.Generator, float], torch.Tensor],
+    precision: str,
+    steps: int,
+) -> float:
+    """Updates per second of one training loop's step."""
+    update = training_update(model, step, precision)
     for _ in range(3):
         update()
     start = time.perf_counter()

@@ -180,6 +180,8 @@ def test_encoder_cost_prints_a_row_per_encoder_with_the_first_as_reference(capsy
 
 
 def test_arithmetic_rate_counts_each_networks_flops_and_rate_against_a_matmul(capsys) -> None:
+    script("benchmarks", "plan_latency")  # neighbours it imports, as running it would find them
+    script("benchmarks", "throughput")
     arithmetic_rate = script("benchmarks", "arithmetic_rate")
     argv = [
         "--preset",

@@ -88,6 +88,12 @@ class FrameSteps:
     episode: np.ndarray
     step: np.ndarray
     states: np.ndarray
+    frames_per_trajectory: int
+
+    def reach(self, max_k: int) -> float | None:
+        """`state_reach` of the trajectories' states."""
+        per_trajectory = self.states.reshape(-1, self.frames_per_trajectory, self.states.shape[-1])
+        return state_reach(per_trajectory, max_k)
 
     @classmethod
     def read(cls, info: ArtifactInfo) -> FrameSteps:
@@ -104,15 +110,17 @@ class FrameSteps:
             np.repeat(episode.reshape(-1), frames),
             (first[..., None] + t).reshape(-1),
             states.reshape(-1, states.shape[-1]),
+            frames,
         )
 
 
 def state_reach(states: np.ndarray, max_k: int) -> float | None:
-    """The REACH_QUANTILE of how far the state moves within max_k recorded steps (None without states)."""
+    """The REACH_QUANTILE of how far the state moves within max_k recorded steps, over trajectories' states
+    (..., frames, S); None without states."""
     if states.shape[-1] == 0:
         return None
-    k = min(max_k, states.shape[2] - 1)
-    moved = np.linalg.norm(states[:, :, k:] - states[:, :, :-k], axis=-1)
+    k = min(max_k, states.shape[-2] - 1)
+    moved = np.linalg.norm(states[..., k:, :] - states[..., :-k, :], axis=-1)
     return float(np.quantile(moved, REACH_QUANTILE))
 
 
@@ -185,8 +193,7 @@ def evaluate_offline(
     def compute(work: Work) -> Writer:
         planner, memory = memory_planner(store, models, settings, device)
         frames = FrameSteps.read(dataset)
-        with h5py.File(dataset.path, "r") as f:
-            reach = state_reach(f["states"][()], int(models.connectivity.params.get("max_k", 1)))
+        reach = frames.reach(int(models.connectivity.params.get("max_k", 1)))
         size = planner.memory.context.shape[0]
         records: list[dict[str, Any]] = []
         strips: list[np.ndarray] = []

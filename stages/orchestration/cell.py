@@ -57,12 +57,6 @@ class Cell:
     def label(self) -> str:
         return f"{self.domain} seed {self.seed}"
 
-    def stages(self) -> dict[str, tuple[str, ...]]:
-        """Each of the cell's stages and the stages it needs, in an order that runs each after those."""
-        from stages.orchestration.registry import stages_of
-
-        return {name: entry.needs(self) for name, entry in stages_of(self).items()}
-
     @cached_property
     def chosen(self) -> list[Method]:
         return [get_method(name).configured(self.preset) for name in self.methods]

@@ -60,6 +60,11 @@ def stages_of(cell: Cell) -> dict[str, StageEntry]:
     return {entry.name: entry for entry in _entries() if entry.wanted(cell)}
 
 
+def stage_needs(cell: Cell) -> dict[str, tuple[str, ...]]:
+    """Each of the cell's stages and the stages it needs, in an order that runs each after those."""
+    return {name: entry.needs(cell) for name, entry in stages_of(cell).items()}
+
+
 def cell_status(store: Store, cell: Cell) -> dict[str, ArtifactInfo | None]:
     """Each stage's cached artifact, or None where it is still to run (or a stage it needs is)."""
     found: Inputs = {}

@@ -4,7 +4,7 @@ imported one episode at a time. Object arrays are refused before any byte of the
 from __future__ import annotations
 
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
@@ -61,7 +61,7 @@ class NpzRows:
             return take(self.shape(name)[0] if self.shape(name) else 1)
 
     @contextmanager
-    def rows(self, name: str) -> Iterator[callable]:  # type: ignore[valid-type]
+    def rows(self, name: str) -> Iterator[Callable[[int], np.ndarray]]:
         """Yields take(n): the next n rows of the array."""
         shape, dtype = self.fields[name]
         row_shape = shape[1:]

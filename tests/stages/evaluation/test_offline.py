@@ -58,7 +58,9 @@ def test_plans_between_held_out_frames_are_judged_edge_by_edge(store: Store, tmp
 def test_a_plan_along_the_data_is_all_data_steps_and_a_jump_back_is_counted(
     store: Store, tmp_path: Path
 ) -> None:
-    frames = FrameSteps(np.array([0, 0, 0, 1, 1]), np.array([0, 1, 2, 0, 1]), np.arange(10.0).reshape(5, 2))
+    frames = FrameSteps(
+        np.array([0, 0, 0, 1, 1]), np.array([0, 1, 2, 0, 1]), np.arange(10.0).reshape(5, 2), 5
+    )
     ends = (np.array([0.0, 1.0]), np.array([4.0, 5.0]))
     along = judge([5, 0, 1, 2, 6], frames, ends, reach=3.0)
     assert along["data_steps"] == 2 and along["edges"] == 4 and along["within_reach"]

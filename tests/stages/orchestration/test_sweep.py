@@ -4,6 +4,7 @@ stages it finds."""
 from __future__ import annotations
 
 from stages.orchestration.cell import Cell
+from stages.orchestration.registry import stage_needs
 from stages.orchestration.sweep import Sweep
 
 
@@ -25,7 +26,7 @@ def test_a_domain_left_with_no_method_has_no_cell() -> None:
 
 def test_each_cell_trains_the_networks_its_methods_need_and_evaluates_after_them() -> None:
     wall = Cell.of("wall", 0, ("htm", "sptm", "vf-mse"), "tiny", 1, "fp32")
-    stages = wall.stages()
+    stages = stage_needs(wall)
     assert list(stages) == [
         "collect",
         "train-cvae",
@@ -40,12 +41,12 @@ def test_each_cell_trains_the_networks_its_methods_need_and_evaluates_after_them
     for stage, needs in stages.items():
         assert set(needs) <= seen
         seen.add(stage)
-    arm = Cell.of("arm", 0, ("htm", "inverse"), "tiny", 1, "fp32").stages()
+    arm = stage_needs(Cell.of("arm", 0, ("htm", "inverse"), "tiny", 1, "fp32"))
     assert list(arm) == ["collect", "train-cpc", "train-inverse", "evaluate"]
 
 
 def test_a_cell_that_plans_on_a_memory_graph_builds_it_as_a_stage_before_evaluating() -> None:
-    arm = Cell.of("arm", 0, ("htm",), "quick", 1, "fp32").stages()
+    arm = stage_needs(Cell.of("arm", 0, ("htm",), "quick", 1, "fp32"))
     assert list(arm) == ["collect", "train-cpc", "train-inverse", "build-memory", "evaluate"]
     assert arm["build-memory"] == ("collect", "train-cpc")
-    assert "build-memory" not in Cell.of("arm", 0, ("htm",), "tiny", 1, "fp32").stages()
+    assert "build-memory" not in stage_needs(Cell.of("arm", 0, ("htm",), "tiny", 1, "fp32"))
