@@ -22,6 +22,7 @@ from stages.training.train_cpc import train_cpc
 from stages.training.train_cvae import train_cvae
 from stages.training.train_inverse import train_inverse
 from tests.helpers import CPU
+from tests.shared import built_once, shared_folder
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
@@ -44,12 +45,16 @@ class TinyPipeline:
 
 @pytest.fixture(scope="session")
 def tiny_pipeline(tmp_path_factory: pytest.TempPathFactory) -> TinyPipeline:
-    root = tmp_path_factory.mktemp("tiny-store")
-    store = Store(root)
-    dataset = collect(store, "wall", preset_config(CollectConfig, "tiny"), seed=0).info
-    cvae = train_cvae(store, dataset, preset_config(CvaeConfig, "tiny"), 0, CPU).info
-    connectivity = train_cpc(store, dataset, cvae, preset_config(CpcConfig, "tiny"), 0, CPU).info
-    inverse = train_inverse(store, dataset, preset_config(InverseConfig, "tiny"), 0, CPU).info
+    """Block-wall's tiny pipeline, trained by the first test process to ask; the others find it cached.
+    Tests read it in place and write only to copies (`copy_store`)."""
+    folder = shared_folder(tmp_path_factory, "tiny-store")
+    root = folder / "store"
+    with built_once(folder):
+        store = Store(root)
+        dataset = collect(store, "wall", preset_config(CollectConfig, "tiny"), seed=0).info
+        cvae = train_cvae(store, dataset, preset_config(CvaeConfig, "tiny"), 0, CPU).info
+        connectivity = train_cpc(store, dataset, cvae, preset_config(CpcConfig, "tiny"), 0, CPU).info
+        inverse = train_inverse(store, dataset, preset_config(InverseConfig, "tiny"), 0, CPU).info
     return TinyPipeline(root, dataset, cvae, connectivity, inverse)
 
 

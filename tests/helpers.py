@@ -47,8 +47,9 @@ def htm(
 
 
 def htm_in_process(*args: str, store: Path | None = None) -> subprocess.CompletedProcess[str]:
-    """`htm ARGS [--store STORE]` through the console entry point in this process, for the error paths that
-    exit before any work (no interpreter start-up per case); its exit code, stdout and stderr as `htm`'s."""
+    """`htm ARGS [--store STORE]` through the console entry point in this process (no interpreter start-up,
+    which costs a few seconds with torch); its exit code, stdout and stderr as `htm`'s. Tests of what only a
+    process shows (signals, a shell's stdout, the console script) use `htm`."""
     from htmcli.app import main
 
     argv = ["htm", *args, *(["--store", str(store)] if store is not None else [])]

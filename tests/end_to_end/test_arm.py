@@ -13,7 +13,6 @@ from stages.data.images import resize
 from stages.data.tasks import read_tasks
 from tests.helpers import (
     assert_one_line_error,
-    htm,
     htm_in_process,
     mean_success,
     per_task_mean,
@@ -21,14 +20,12 @@ from tests.helpers import (
     stored_tasks,
     write_task,
 )
+from tests.shared import shared_run
 
 
 @pytest.fixture(scope="module")
 def arm_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
-    store = tmp_path_factory.mktemp("arm") / "store"
-    result = htm("run", "--domain", "arm", "--preset", "tiny", "--json", store=store)
-    assert result.returncode == 0, result.stderr
-    return store, json.loads(result.stdout)
+    return shared_run(tmp_path_factory, "arm-run", "run", "--domain", "arm", "--preset", "tiny")
 
 
 @pytest.mark.slow
@@ -61,7 +58,9 @@ def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Pat
     assert spec["domain"] == "arm" and spec["context"] == {} and set(spec["start"]) == {"hand_xy", "block_xy"}
     assert json.loads(made.stdout)["start_held"] is False
 
-    built = htm("build-graph", "--frames", dataset, "--count", "30", "--seed", "1", "--json", store=store)
+    built = htm_in_process(
+        "build-graph", "--frames", dataset, "--count", "30", "--seed", "1", "--json", store=store
+    )
     assert built.returncode == 0, built.stderr
     graph = json.loads(built.stdout)
     assert graph["kind"] == "graph" and graph["nodes"] == 30
@@ -75,14 +74,16 @@ def test_task_build_graph_plan_execute(arm_run: tuple[Path, dict], tmp_path: Pat
     assert other["id"] != graph["id"]
 
     images = ["--start", str(task / "start.png"), "--goal", str(task / "goal.png")]
-    planned = htm("plan", "--frames", dataset, *images, "--preset", "tiny", "--json", store=store)
+    planned = htm_in_process("plan", "--frames", dataset, *images, "--preset", "tiny", "--json", store=store)
     assert planned.returncode == 0, planned.stderr
     plan = json.loads(planned.stdout)
     with h5py.File(plan["artifact"], "r") as f:
         nodes = f["nodes"][()]
         assert nodes[0] == 40 and nodes[-1] == 41, "start and goal follow the 40 frame nodes"
 
-    executed = htm("execute", "--task", str(task / "task.json"), "--preset", "tiny", "--json", store=store)
+    executed = htm_in_process(
+        "execute", "--task", str(task / "task.json"), "--preset", "tiny", "--json", store=store
+    )
     assert executed.returncode == 0, executed.stderr
     result = json.loads(executed.stdout)
     with h5py.File(result["artifact"], "r") as f:
@@ -110,7 +111,7 @@ def test_memory_graph_plans_and_executes_over_every_frame(arm_run: tuple[Path, d
     write_task(task, "--domain", "arm", "--split", "test", "--index", "1", "--json")
     images = ["--start", str(task / "start.png"), "--goal", str(task / "goal.png")]
     memory = ("--preset", "tiny", "--memory", "--json")
-    planned = htm("plan", "--frames", collected["id"], *images, *memory, store=store)
+    planned = htm_in_process("plan", "--frames", collected["id"], *images, *memory, store=store)
     assert planned.returncode == 0, planned.stderr
     with h5py.File(json.loads(planned.stdout)["artifact"], "r") as f:
         nodes, plan = f["nodes"][()], f["images"][()]

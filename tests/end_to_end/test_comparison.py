@@ -11,7 +11,7 @@ import h5py
 import pytest
 from PIL import Image
 
-from tests.helpers import assert_one_line_error, htm, htm_in_process, mean_success, scored_again, stored_tasks
+from tests.helpers import assert_one_line_error, htm_in_process, mean_success, scored_again, stored_tasks
 
 METHODS = ("htm", "sptm", "vf-mse", "vf-green", "inverse")
 SCORES = ("success_rate", "final_distance", "fidelity", "feasibility", "completeness", "plan_seconds")
@@ -61,7 +61,7 @@ def test_five_methods_on_the_same_tasks_with_a_report(tiny_pipeline, tmp_path: P
 
     report = tmp_path / "report"
     args = ("evaluate", "--domain", "wall", "--methods", ",".join(METHODS), "--preset", "tiny")
-    result = htm(*args, "--report", str(report), "--json", store=store)
+    result = htm_in_process(*args, "--report", str(report), "--json", store=store)
     assert result.returncode == 0, result.stderr
     payload = json.loads(result.stdout)
     assert list(payload["methods"]) == sorted(METHODS) and payload["tasks"] == 2

@@ -11,15 +11,15 @@ import numpy as np
 import pytest
 
 from stages.data.tasks import read_tasks
-from tests.helpers import assert_one_line_error, htm, htm_in_process, scored_again, stored_tasks, write_task
+from tests.helpers import assert_one_line_error, htm_in_process, scored_again, stored_tasks, write_task
+from tests.shared import shared_run
 
 
 @pytest.fixture(scope="module")
 def cube_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
-    store = tmp_path_factory.mktemp("cube") / "store"
-    result = htm("run", "--domain", "cube", "--preset", "tiny", "--workers", "1", "--json", store=store)
-    assert result.returncode == 0, result.stderr
-    return store, json.loads(result.stdout)
+    return shared_run(
+        tmp_path_factory, "cube-run", "run", "--domain", "cube", "--preset", "tiny", "--workers", "1"
+    )
 
 
 @pytest.mark.slow

@@ -32,20 +32,20 @@ def test_an_imported_recording_plans_and_is_judged_offline(tmp_path: Path) -> No
     )
     assert json.loads(again.stdout)["cached"] and json.loads(again.stdout)["id"] == dataset["id"]
 
-    trained = htm("train-cpc", "--preset", "tiny", "--json", store=store)
+    trained = htm_in_process("train-cpc", "--preset", "tiny", "--json", store=store)
     assert trained.returncode == 0, trained.stderr
-    follower = htm("train-inverse", "--preset", "tiny", "--json", store=store)
+    follower = htm_in_process("train-inverse", "--preset", "tiny", "--json", store=store)
     assert follower.returncode == 0, follower.stderr
     assert json.loads(follower.stdout)["action_error"] >= 0.0
     start, goal = tmp_path / "start.png", tmp_path / "goal.png"
     for path, frame in ((start, episodes[0].frames[0]), (goal, episodes[0].frames[-1])):
         cv2.imwrite(str(path), cv2.cvtColor(cv2.resize(frame[:, 4:44], (64, 64)), cv2.COLOR_RGB2BGR))
     args = ["plan", "--frames", dataset["id"], "--start", str(start), "--goal", str(goal), "--preset", "tiny"]
-    plan = htm(*args, "--json", store=store)
+    plan = htm_in_process(*args, "--json", store=store)
     assert plan.returncode == 0, plan.stderr
     assert json.loads(plan.stdout)["length"] >= 2 and Path(json.loads(plan.stdout)["strip"]).is_file()
 
-    judged = htm(
+    judged = htm_in_process(
         "evaluate-offline", "--preset", "tiny", "--tasks", "5", "--steps-apart", "6", "--json", store=store
     )
     assert judged.returncode == 0, judged.stderr
@@ -93,8 +93,8 @@ def test_an_import_killed_halfway_leaves_no_artifact_and_runs_again(tmp_path: Pa
     started.send_signal(signal.SIGKILL)
     started.wait()
     assert not list((store / "dataset").glob("*.h5"))
-    again = htm("import", str(source), "--format", "folder", "--json", store=store)
+    again = htm_in_process("import", str(source), "--format", "folder", "--json", store=store)
     assert again.returncode == 0, again.stderr
     assert not json.loads(again.stdout)["cached"] and json.loads(again.stdout)["episodes"] == 60
     assert not list((store / "dataset").glob("*.partial"))
-    assert htm("verify", store=store).returncode == 0
+    assert htm_in_process("verify", store=store).returncode == 0

@@ -17,7 +17,6 @@ from stages.domains.insertion.scores import blue_mask, cell_area_px
 from stages.domains.insertion.shapes import TRAIN_CELL_COUNTS, is_connected, is_passable
 from tests.helpers import (
     assert_one_line_error,
-    htm,
     htm_in_process,
     mean_success,
     per_task_mean,
@@ -25,18 +24,16 @@ from tests.helpers import (
     stored_tasks,
     write_task,
 )
+from tests.shared import shared_run
 
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
-    store = tmp_path_factory.mktemp("insertion-store")
-    result = htm("run", "--domain", "insertion", "--preset", "tiny", "--json", store=store)
-    assert result.returncode == 0, result.stderr
-    return store, json.loads(result.stdout)
+    return shared_run(tmp_path_factory, "insertion-run", "run", "--domain", "insertion", "--preset", "tiny")
 
 
 def test_collect_writes_training_shapes_only(tmp_path: Path) -> None:
-    result = htm("collect", "--domain", "insertion", "--preset", "tiny", "--json", store=tmp_path)
+    result = htm_in_process("collect", "--domain", "insertion", "--preset", "tiny", "--json", store=tmp_path)
     assert result.returncode == 0, result.stderr
     payload = json.loads(result.stdout)
     assert payload["domain"] == "insertion" and payload["contexts"] == 6
@@ -95,7 +92,9 @@ def test_task_plan_execute(tiny_run: tuple[Path, dict[str, Any]], tmp_path: Path
     planned = htm_in_process("plan", *images, "--preset", "tiny", "--json", store=store)
     assert planned.returncode == 0, planned.stderr
     assert Path(json.loads(planned.stdout)["strip"]).exists()
-    executed = htm("execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store)
+    executed = htm_in_process(
+        "execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store
+    )
     assert executed.returncode == 0, executed.stderr
     result = json.loads(executed.stdout)
     with h5py.File(result["artifact"], "r") as f:

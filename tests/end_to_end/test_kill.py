@@ -16,7 +16,7 @@ import pytest
 
 from artifacts.store import Store
 from artifacts.verify import artifact_paths, verify_artifact
-from tests.helpers import htm, htm_in_process
+from tests.helpers import htm_in_process
 
 KILLS_PER_STAGE = 2
 TRAINING = ["--preset", "tiny", "--seed", "1", "--epochs", "3", "--batches-per-epoch", "8"]
@@ -94,7 +94,7 @@ def test_a_killed_stage_leaves_a_verifiable_store_and_resumes(stage: str, tiny_p
         reports = [verify_artifact(Store(store), path) for path in artifact_paths(Store(store))]
         damage = [r.damage for r in reports if r.damaged]
         assert not damage, f"after a kill at {moment:.2f} s: {damage}"
-    rerun = htm(*args, "--json", store=store)
+    rerun = htm_in_process(*args, "--json", store=store)
     assert rerun.returncode == 0, rerun.stderr
     assert Path(json.loads(rerun.stdout)["artifact"]).exists()
     assert htm_in_process("verify", store=store).returncode == 0
@@ -123,7 +123,7 @@ def test_a_stopped_training_says_where_it_stopped_and_the_rerun_resumes_there(
     assert re.fullmatch(rf"htm: train-inverse: stopped by {name} {place}; the rerun resumes there", line), (
         line
     )
-    rerun = htm(*args, "--json", store=store)
+    rerun = htm_in_process(*args, "--json", store=store)
     assert rerun.returncode == 0, rerun.stderr
     assert json.loads(rerun.stdout)["resumed"] is True
     assert "train-inverse: resumed from epoch" in rerun.stderr
@@ -145,7 +145,7 @@ def test_a_sweep_killed_halfway_leaves_no_process_behind_and_finishes_when_start
     assert kill_with_children(sweep), "the sweep ran its cells in no pool"
     reports = [verify_artifact(Store(store), path) for path in artifact_paths(Store(store))]
     assert not [r.damage for r in reports if r.damaged]
-    rerun = htm(*grid, "--json", store=store)
+    rerun = htm_in_process(*grid, "--json", store=store)
     assert rerun.returncode == 0, rerun.stderr
     cells = json.loads(rerun.stdout)["cells"]
     assert set(cells) == {"arm seed 0", "arm seed 1"}

@@ -41,7 +41,9 @@ def test_obstacle_domain_through_the_command_line(tmp_path: Path) -> None:
     made = write_task(d, "--domain", "obstacle", "--split", "test", "--index", "4", "--json")
     task = json.loads(made.stdout)
     assert task["blocked"] is True and task["detour"] == "far_end" and len(task["context"]["joints_xy"]) == 4
-    executed = htm("execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store)
+    executed = htm_in_process(
+        "execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store
+    )
     assert executed.returncode == 0, executed.stderr
     result = json.loads(executed.stdout)
     with h5py.File(result["artifact"], "r") as f:
@@ -57,6 +59,8 @@ def test_obstacle_domain_through_the_command_line(tmp_path: Path) -> None:
     untrained["context"]["joints_xy"] = [[-1.2, -1.2], [1.2, -1.2], [1.2, 1.2], [-1.2, 1.2]]
     untrained.update(start={"block_xy": [0.0, 0.0]}, goal={"block_xy": [0.5, 0.5]}, max_steps=3)
     (tmp_path / "big.json").write_text(json.dumps(untrained))
-    warned = htm("execute", "--task", str(tmp_path / "big.json"), "--preset", "tiny", "--json", store=store)
+    warned = htm_in_process(
+        "execute", "--task", str(tmp_path / "big.json"), "--preset", "tiny", "--json", store=store
+    )
     assert warned.returncode == 0, warned.stderr
     assert "outside what was trained on" in warned.stderr

@@ -58,7 +58,7 @@ def artifact_ids(stdout: str) -> dict[str, dict[str, str]]:
 @pytest.mark.slow
 def test_a_tiny_sweep_gives_the_same_artifacts_on_every_executor(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
-    planned = htm(*GRID, "--dry-run", store=store)
+    planned = htm_in_process(*GRID, "--dry-run", store=store)
     assert planned.returncode == 0, planned.stderr
     rows = json.loads(planned.stdout)["stages"]
     cached = {(r["cell"], r["stage"]) for r in rows if r["cached"]}
@@ -76,7 +76,7 @@ def test_a_tiny_sweep_gives_the_same_artifacts_on_every_executor(tiny_pipeline, 
         assert "inverse" in page and cells[f"{domain} seed 0"]["evaluate"]["id"] in page
     assert "wall/index.html" in (tmp_path / "report" / "index.html").read_text()
 
-    again = htm(*GRID, "--workers", "1", store=store)
+    again = htm_in_process(*GRID, "--workers", "1", store=store)
     assert artifact_ids(again.stdout) == artifact_ids(first.stdout)
     assert all(o["cached"] for stages in json.loads(again.stdout)["cells"].values() for o in stages.values())
     assert htm_in_process("verify", store=store).returncode == 0

@@ -51,7 +51,7 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
         "--goal",
         str(d / "goal.png"),
     ]
-    planned = htm(
+    planned = htm_in_process(
         "plan",
         *images,
         "--preset",
@@ -80,7 +80,9 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
     assert replanned["nodes"] == plan["nodes"] and replanned["graph"] == plan["graph"]
     assert replanned["id"] != plan["id"]
 
-    executed = htm("execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store)
+    executed = htm_in_process(
+        "execute", "--task", str(d / "task.json"), "--preset", "tiny", "--json", store=store
+    )
     assert executed.returncode == 0, executed.stderr
     result = json.loads(executed.stdout)
     with h5py.File(result["artifact"], "r") as f:
@@ -93,7 +95,9 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
     lines = [json.loads((d / "task.json").read_text())] * 2
     lines[1] = {**lines[1], "start": lines[0]["goal"], "goal": lines[0]["start"], "max_steps": 10}
     many.write_text("\n".join(json.dumps(line) for line in lines) + "\n")
-    evaluated = htm("evaluate", "--task-file", str(many), "--preset", "tiny", "--json", store=store)
+    evaluated = htm_in_process(
+        "evaluate", "--task-file", str(many), "--preset", "tiny", "--json", store=store
+    )
     assert evaluated.returncode == 0, evaluated.stderr
     summary = json.loads(evaluated.stdout)
     assert summary["tasks"] == 2
@@ -104,7 +108,9 @@ def test_task_plan_execute_evaluate(tiny_pipeline, tmp_path: Path) -> None:
         outcomes = scored_again(f, read_tasks(many))
     assert summary["success_rate"] == pytest.approx(mean_success(outcomes), abs=1e-4)
 
-    stress = htm("evaluate", "--split", "stress", "--tasks", "6", "--preset", "tiny", "--json", store=store)
+    stress = htm_in_process(
+        "evaluate", "--split", "stress", "--tasks", "6", "--preset", "tiny", "--json", store=store
+    )
     assert stress.returncode == 0, stress.stderr
     stressed = json.loads(stress.stdout)
     strata = stressed["strata"]
@@ -142,7 +148,7 @@ def test_sigkilled_training_resumes_from_its_last_epoch(tiny_pipeline, tmp_path:
     proc.wait()
     assert proc.returncode == -signal.SIGKILL
     assert not list(store.glob("cvae/*.h5"))
-    resumed = htm(*args, store=store)
+    resumed = htm_in_process(*args, store=store)
     assert resumed.returncode == 0, resumed.stderr
     payload = json.loads(resumed.stdout)
     assert payload["resumed"] is True and payload["resumed_from_epoch"] >= 1
@@ -155,7 +161,7 @@ def test_hallucinate_then_build_graph_with_and_without_rejection(tiny_pipeline, 
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     d = tmp_path / "task"
     write_task(d, "--domain", "wall", "--split", "test", "--index", "0")
-    hallucinated = htm(
+    hallucinated = htm_in_process(
         "hallucinate", "--context", str(d / "context.png"), "--preset", "tiny", "--json", store=store
     )
     assert hallucinated.returncode == 0, hallucinated.stderr

@@ -181,7 +181,7 @@ def test_bad_task_files(tmp_path: Path, tiny_pipeline) -> None:
 
 
 def test_task_command_writes_files(tmp_path: Path) -> None:
-    result = htm(
+    result = htm_in_process(
         "task", "--domain", "wall", "--split", "test", "--index", "0", "--out", str(tmp_path / "t"), "--json"
     )
     assert result.returncode == 0, result.stderr
@@ -217,7 +217,7 @@ def test_odd_sized_and_grayscale_images_are_converted_with_a_warning(tiny_pipeli
     cv2.imwrite(
         str(tmp_path / "gray.png"), cv2.cvtColor(cv2.imread(str(task_dir / "goal.png")), cv2.COLOR_BGR2GRAY)
     )
-    result = htm(
+    result = htm_in_process(
         "plan",
         "--context",
         str(tmp_path / "big.png"),
@@ -323,11 +323,11 @@ def test_a_context_unlike_the_training_contexts_is_warned_about(tiny_pipeline, t
         "--preset",
         "tiny",
     ]
-    odd = htm("plan", "--context", str(tmp_path / "noise.png"), *images, "--json", store=store)
+    odd = htm_in_process("plan", "--context", str(tmp_path / "noise.png"), *images, "--json", store=store)
     assert odd.returncode == 0, odd.stderr
     score = json.loads(odd.stdout)["context_ood"]
     assert score["score"] > score["warn_above"]
     assert "alpha channel dropped" in odd.stderr and "is unlike every training context" in odd.stderr
-    seen = htm("plan", "--context", str(tmp_path / "seen.png"), *images, "--json", store=store)
+    seen = htm_in_process("plan", "--context", str(tmp_path / "seen.png"), *images, "--json", store=store)
     assert seen.returncode == 0 and "unlike every training context" not in seen.stderr
     assert json.loads(seen.stdout)["context_ood"]["score"] == 0.0

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from htmcli.app import unexpected_error_line
-from tests.helpers import assert_one_line_error, htm, htm_in_process
+from tests.helpers import assert_one_line_error, htm_in_process
 
 COLLECT = ["collect", "--domain", "wall", "--preset", "tiny", "--workers", "1"]
 
@@ -41,7 +41,7 @@ def test_a_full_disk_leaves_no_partial_file_and_the_rerun_after_freeing_space_fi
     assert not leftovers, "no half-written file is left behind"
     assert not list(store.glob("dataset/*.h5"))
     assert htm_in_process("verify", store=store).returncode == 0
-    rerun = htm(*COLLECT, "--json", store=store)
+    rerun = htm_in_process(*COLLECT, "--json", store=store)
     assert rerun.returncode == 0, rerun.stderr
     assert Path(json.loads(rerun.stdout)["artifact"]).exists()
     assert htm_in_process("verify", store=store).returncode == 0
@@ -64,7 +64,7 @@ def test_a_read_only_store_reads_and_serves_cached_stages_and_refuses_writes_in_
     tmp_path: Path,
 ) -> None:
     source = tmp_path / "store"
-    made = htm(*COLLECT, "--json", store=source)
+    made = htm_in_process(*COLLECT, "--json", store=source)
     assert made.returncode == 0, made.stderr
     dataset = json.loads(made.stdout)["id"]
     mounted = tmp_path / "ro"
@@ -74,9 +74,9 @@ def test_a_read_only_store_reads_and_serves_cached_stages_and_refuses_writes_in_
         for args in (["ls"], ["verify"], ["show", dataset]):
             result = htm_in_process(*args, store=mounted)
             assert result.returncode == 0, (args, result.stderr)
-        cached = htm(*COLLECT, "--json", store=mounted)
+        cached = htm_in_process(*COLLECT, "--json", store=mounted)
         assert cached.returncode == 0 and json.loads(cached.stdout)["cached"] is True, cached.stderr
-        refused = htm(*COLLECT, "--seed", "5", store=mounted)
+        refused = htm_in_process(*COLLECT, "--seed", "5", store=mounted)
         assert_one_line_error(
             refused, "is on a read-only file system, and this command must write to the store"
         )

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import flip_byte_in_chunk, htm, htm_in_process
+from tests.helpers import flip_byte_in_chunk, htm_in_process
 
 MODELS = {"dataset", "cvae", "connectivity", "inverse"}
 
@@ -23,7 +23,7 @@ def store_bytes(store: Path) -> int:
 @pytest.mark.slow
 def test_gc_after_two_evaluations_keeps_what_the_last_one_needs(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "s").root
-    first = htm("evaluate", "--preset", "tiny", "--json", "--quiet", store=store)
+    first = htm_in_process("evaluate", "--preset", "tiny", "--json", "--quiet", store=store)
     last = htm_in_process(
         "evaluate", "--preset", "tiny", "--weight", "energy", "--json", "--quiet", store=store
     )

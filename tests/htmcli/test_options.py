@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 from htmcli.app import app
 from stages.core.config import MemoryConfig
 from stages.core.field_help import field_help
-from tests.helpers import assert_one_line_error, htm, htm_in_process
+from tests.helpers import assert_one_line_error, htm_in_process
 
 
 def test_unknown_precision_is_one_line(tiny_pipeline, tmp_path: Path) -> None:
@@ -26,7 +26,7 @@ def test_unknown_precision_is_one_line(tiny_pipeline, tmp_path: Path) -> None:
 
 def test_no_workers_is_one_line(tmp_path: Path) -> None:
     assert_one_line_error(
-        htm("collect", "--workers", "0", store=tmp_path / "s"), "--workers must be at least 1"
+        htm_in_process("collect", "--workers", "0", store=tmp_path / "s"), "--workers must be at least 1"
     )
     assert not (tmp_path / "s").exists()
 

@@ -18,7 +18,7 @@ from stages.settings.presets import preset_config
 from stages.training.loop import train
 from stages.training.train_cpc import train_cpc
 from stages.training.train_inverse import inverse_step, train_inverse
-from tests.helpers import CPU, htm
+from tests.helpers import CPU, htm_in_process
 
 CONTEXT_GIB = 6 * 11 * 3 * 32 * 32 / 2**30
 """One context of the tiny dataset at 32 px: 6 trajectories of 11 frames."""
@@ -83,7 +83,7 @@ def test_resumed_windowed_training_equals_uninterrupted_training(tiny_pipeline, 
 def test_the_training_commands_take_a_memory_budget(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store").root
     budget = ["--memory-budget", str(2.5 * CONTEXT_GIB), "--rotate-every", "5", "--epochs", "1"]
-    result = htm("train-inverse", "--preset", "tiny", *budget, "--json", "--quiet", store=store)
+    result = htm_in_process("train-inverse", "--preset", "tiny", *budget, "--json", "--quiet", store=store)
     assert result.returncode == 0, result.stderr
     output = json.loads(result.stdout)
     assert not output["cached"] and output["id"] != tiny_pipeline.inverse.id

@@ -29,7 +29,7 @@ def per_task(stdout: str) -> dict[str, np.ndarray]:
 def test_evaluating_on_ray_gives_the_episodes_of_one_process(tiny_pipeline, tmp_path: Path) -> None:
     args = ["evaluate", "--preset", "tiny", "--tasks", "3", "--methods", "htm,inverse", "--json"]
     on_ray = htm(*args, "--executor", "ray", store=tiny_pipeline.copy_store(tmp_path / "ray").root)
-    alone = htm(*args, store=tiny_pipeline.copy_store(tmp_path / "alone").root)
+    alone = htm_in_process(*args, store=tiny_pipeline.copy_store(tmp_path / "alone").root)
     assert on_ray.returncode == 0, on_ray.stderr
     assert json.loads(on_ray.stdout)["id"] == json.loads(alone.stdout)["id"]
     ray_results, alone_results = per_task(on_ray.stdout), per_task(alone.stdout)

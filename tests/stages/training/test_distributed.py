@@ -21,7 +21,7 @@ from stages.nets.connectivity import Connectivity
 from stages.settings.presets import preset_config
 from stages.training import distributed
 from stages.training.cpc_losses import contrastive_logits
-from tests.helpers import CPU, htm, htm_in_process, write_task
+from tests.helpers import CPU, htm_in_process, write_task
 
 
 def as_process(monkeypatch: pytest.MonkeyPatch, rank: int, world: int) -> None:
@@ -82,7 +82,7 @@ def test_two_processes_train_the_cvae_one_process_trains_and_it_plans(tiny_pipel
     d = tmp_path / "task"
     write_task(d, "--domain", "wall", "--split", "test", "--index", "0")
     images = [f"--{name}={d / name}.png" for name in ("context", "start", "goal")]
-    planned = htm("plan", *images, "--preset", "tiny", "--json", store=store.root)
+    planned = htm_in_process("plan", *images, "--preset", "tiny", "--json", store=store.root)
     assert planned.returncode == 0, planned.stderr
     assert json.loads(planned.stdout)["kind"] == "plan"
     assert htm_in_process("verify", store=store.root).returncode == 0
