@@ -21,21 +21,32 @@ class CollectConfig:
 
 
 @dataclass(frozen=True)
-class CvaeConfig:
+class NetworkConfig:
+    """What every trained network's config holds: the images it sees, its widths, its schedule and its
+    arithmetic (a config may change the defaults)."""
+
     image_size: int = 64
     """Side in pixels of the images the networks see (the data is resized to it)."""
-    latent_dim: int = 4
-    """Size of the latent code z of p(o | c)."""
     channels: tuple[int, ...] = (32, 64, 128, 256)
     """Convolution widths, one stride-2 layer each."""
     epochs: int = 20
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
-    batches_per_epoch: int = 500
+    batches_per_epoch: int = 300
     """Updates per epoch."""
-    batch_size: int = 32
-    """Images per update."""
     lr: float = 1e-3
     """Adam learning rate."""
+    precision: str = keyless("auto", at="fp32")
+    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
+    else float32), fp32 or bf16."""
+
+
+@dataclass(frozen=True)
+class CvaeConfig(NetworkConfig):
+    latent_dim: int = 4
+    """Size of the latent code z of p(o | c)."""
+    batches_per_epoch: int = 500
+    batch_size: int = 32
+    """Images per update."""
     sigma: float = 0.1
     """Standard deviation of the Gaussian image likelihood."""
     kl_warmup: float = 0.3
@@ -54,9 +65,6 @@ class CvaeConfig:
     """`context`: p(o | c) of the environment's context image; `first-frame`: p(o | o_0), conditioned on the
     first frame of the frame's trajectory, for a domain with one environment where the start image shows
     what the context image cannot (where a free object lies): plans then hallucinate from the start image."""
-    precision: str = keyless("auto", at="fp32")
-    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
-    else float32), fp32 or bf16."""
 
 
 CONDITIONS = ("context", "first-frame")
@@ -64,13 +72,9 @@ CONDITIONS = ("context", "first-frame")
 
 
 @dataclass(frozen=True)
-class EncoderConfig:
+class EncoderConfig(NetworkConfig):
     """The image encoder of the energy model and of the inverse model."""
 
-    image_size: int = 64
-    """Side in pixels of the images the networks see (the data is resized to it)."""
-    channels: tuple[int, ...] = (32, 64, 128, 256)
-    """Convolution widths, one stride-2 layer each."""
     encoder: str = keyless("conv")
     """`conv`: stride-2 convolutions and a linear layer; `keypoints`: 3 x 3 convolutions that keep half the
     image's side, a spatial softmax over `keypoints` learned maps and a head on their expected positions, for
@@ -87,16 +91,10 @@ class EncoderConfig:
 class CpcConfig(EncoderConfig):
     z_dim: int = 32
     """Size of the embedding z in the bilinear score log f(o, o') = z'^T W z."""
-    epochs: int = 20
-    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
-    batches_per_epoch: int = 300
-    """Updates per epoch."""
     contexts_per_batch: int = 8
     """Contexts per update; the anchors of one context serve as each other's negatives."""
     anchors_per_context: int = 16
     """Anchor frames per context and update."""
-    lr: float = 1e-3
-    """Adam learning rate."""
     min_k: int = 1
     """Smallest step ahead of a positive (0 pairs a frame with itself and teaches no reachability)."""
     max_k: int = 2
@@ -123,17 +121,11 @@ class CpcConfig(EncoderConfig):
     """Reconstructions and as many prior samples per context and update for the plausibility loss."""
     plausibility_quantile: float = 0.05
     """A node is implausible when it scores below this quantile of held-out reconstructions of real frames."""
-    precision: str = keyless("auto", at="fp32")
-    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
-    else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)
 class InverseConfig(EncoderConfig):
     epochs: int = 10
-    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
-    batches_per_epoch: int = 300
-    """Updates per epoch."""
     batch_size: int = 64
     """Transitions per update."""
     lr: float = 3e-4
@@ -147,58 +139,33 @@ class InverseConfig(EncoderConfig):
     history: int = keyless(0)
     """1: the model also sees the observation one step before the current one, from which the agent's
     motion shows (for an agent that keeps its momentum); 0: the current observation only."""
-    precision: str = keyless("auto", at="fp32")
-    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
-    else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)
-class ClassifierConfig:
-    image_size: int = 64
-    """Side in pixels of the images the networks see (the data is resized to it)."""
+class ClassifierConfig(NetworkConfig):
     z_dim: int = 32
     """Size of the embedding z; the logit that two images are close is z'^T W z, as CPC's log f."""
-    channels: tuple[int, ...] = (32, 64, 128, 256)
-    """Convolution widths, one stride-2 layer each."""
-    epochs: int = 20
-    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
-    batches_per_epoch: int = 300
-    """Updates per epoch."""
     batch_size: int = 128
     """Image pairs per update, half positive and half negative."""
-    lr: float = 1e-3
-    """Adam learning rate."""
     within: int = 2
     """Positives are pairs of frames 1..within steps apart in the same trajectory (SPTM's h)."""
     init_from_cvae: bool = True
     """Start the encoder from the trained CVAE's posterior encoder, as the energy model does, instead of
     random weights (where the store has a CVAE of the same image size and widths)."""
-    precision: str = keyless("auto", at="fp32")
-    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
-    else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)
-class VideoConfig:
+class VideoConfig(NetworkConfig):
     image_size: int = 64
     """Side in pixels of the frames the predictor sees and predicts (the data is resized to it)."""
     channels: tuple[int, ...] = (32, 64, 128, 256)
     """Convolution widths of the encoder and decoder, one stride-2 layer each."""
     latent_dim: int = 16
     """Size of the latent state that each action moves."""
-    epochs: int = 20
-    """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
-    batches_per_epoch: int = 300
-    """Updates per epoch."""
     batch_size: int = 32
     """Sequences per update."""
-    lr: float = 1e-3
-    """Adam learning rate."""
     rollout: int = 10
     """Frames predicted from one observed frame during training, without seeing the true ones."""
-    precision: str = keyless("auto", at="fp32")
-    """Arithmetic of the networks: auto (bfloat16 autocast on CUDA and on CPUs with AMX or AVX-512 BF16,
-    else float32), fp32 or bf16."""
 
 
 @dataclass(frozen=True)

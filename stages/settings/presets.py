@@ -21,39 +21,33 @@ from stages.core.config import (
 PRESETS = ("tiny", "quick", "paper")
 
 
+TINY_NETWORK: dict[str, Any] = {
+    "image_size": 32,
+    "channels": (8, 16, 32),
+    "epochs": 2,
+    "batches_per_epoch": 20,
+}
+"""What every network of the tiny preset shares: small images, narrow layers, a few updates."""
+QUICK_NETWORK: dict[str, Any] = {"image_size": 32, "channels": (32, 64, 128)}
+"""The images and widths the quick preset's networks share (the video predictor is narrower)."""
+
+
 _PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
     "tiny": {
         CollectConfig: {"n_contexts": 6, "n_trajectories": 6, "trajectory_length": 10},
-        CvaeConfig: {"image_size": 32, "channels": (8, 16, 32), "epochs": 2, "batches_per_epoch": 20},
+        CvaeConfig: TINY_NETWORK,
         CpcConfig: {
-            "image_size": 32,
-            "channels": (8, 16, 32),
+            **TINY_NETWORK,
             "z_dim": 8,
-            "epochs": 2,
-            "batches_per_epoch": 20,
             "contexts_per_batch": 4,
             "anchors_per_context": 8,
             "negatives": 8,
             "hallucinated_negatives": 4,
             "samples_per_context": 8,
         },
-        InverseConfig: {"image_size": 32, "channels": (8, 16, 32), "epochs": 2, "batches_per_epoch": 20},
-        ClassifierConfig: {
-            "image_size": 32,
-            "channels": (8, 16, 32),
-            "z_dim": 8,
-            "epochs": 2,
-            "batches_per_epoch": 20,
-            "batch_size": 32,
-        },
-        VideoConfig: {
-            "image_size": 32,
-            "channels": (8, 16, 32),
-            "epochs": 2,
-            "batches_per_epoch": 10,
-            "batch_size": 8,
-            "rollout": 5,
-        },
+        InverseConfig: TINY_NETWORK,
+        ClassifierConfig: {**TINY_NETWORK, "z_dim": 8, "batch_size": 32},
+        VideoConfig: {**TINY_NETWORK, "batches_per_epoch": 10, "batch_size": 8, "rollout": 5},
         ForesightConfig: {"horizon": 8, "samples": 32, "elites": 4},
         HallucinateConfig: {"n_samples": 40},
         EvaluateConfig: {"n_tasks": 2},
@@ -61,15 +55,10 @@ _PRESET_VALUES: dict[str, dict[type, dict[str, Any]]] = {
     },
     "quick": {
         CollectConfig: {"n_contexts": 60, "n_trajectories": 20, "trajectory_length": 20},
-        CvaeConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 8, "batches_per_epoch": 250},
-        CpcConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 6, "batches_per_epoch": 150},
-        InverseConfig: {"image_size": 32, "channels": (32, 64, 128), "epochs": 4, "batches_per_epoch": 200},
-        ClassifierConfig: {
-            "image_size": 32,
-            "channels": (32, 64, 128),
-            "epochs": 6,
-            "batches_per_epoch": 150,
-        },
+        CvaeConfig: {**QUICK_NETWORK, "epochs": 8, "batches_per_epoch": 250},
+        CpcConfig: {**QUICK_NETWORK, "epochs": 6, "batches_per_epoch": 150},
+        InverseConfig: {**QUICK_NETWORK, "epochs": 4, "batches_per_epoch": 200},
+        ClassifierConfig: {**QUICK_NETWORK, "epochs": 6, "batches_per_epoch": 150},
         VideoConfig: {"image_size": 32, "channels": (16, 32, 64), "epochs": 6, "batches_per_epoch": 150},
         HallucinateConfig: {"n_samples": 1000},
     },
