@@ -4,15 +4,21 @@ square matmul measured in the same run, in float32 and bfloat16. FLOPs are count
 `torch.utils.flop_counter` (matrix products and convolutions; elementwise work is not counted).
 
     python benchmarks/arithmetic_rate.py [--preset quick] [--threads 1] [--precisions fp32 bf16]
-        [--batch 64] [--repeats 5] [--matmul-size 1024] [--channels-last]
+        [--batch 64] [--repeats 5] [--matmul-size 1024] [--channels-last] [--compile --rounds 3]
+
+`--compile` also times every part with each network's parts compiled by `torch.compile` (inductor), in
+rounds that alternate with the eager networks (repeats of one command move by up to 30% on a shared
+machine), and the seconds its first calls take to compile.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 from throughput import cpc_batch, median_seconds, random_frames, training_update
 from torch.utils.flop_counter import FlopCounterMode
@@ -50,7 +56,17 @@ def matmul_rate(size: int, dtype: torch.dtype, repeats: int) -> float:
     return 2 * size**3 / median_seconds(lambda: a @ b, repeats) / 1e9
 
 
-def parts(preset: str, precision: str, batch: int, channels_last: bool = False) -> list[Part]:
+def compile_parts(*models: torch.nn.Module) -> None:
+    """Each network's direct sub-networks compiled in place, so that every method that calls them (a
+    CVAE's `sample`, an energy model's `embed`) runs the compiled code."""
+    for model in models:
+        for child in model.children():
+            child.compile()
+
+
+def parts(
+    preset: str, precision: str, batch: int, channels_last: bool = False, compiled: bool = False
+) -> list[Part]:
     frames = random_frames(preset_config(CollectConfig, preset), SIZE)
     cvae_cfg, cpc_cfg = preset_config(CvaeConfig, preset), preset_config(CpcConfig, preset)
     inv_cfg = preset_config(InverseConfig, preset)
@@ -63,6 +79,8 @@ def parts(preset: str, precision: str, batch: int, channels_last: bool = False) 
         for model in (cvae, cpc, inverse):
             model.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
         images, context = (t.contiguous(memory_format=torch.channels_last) for t in (images, context))
+    if compiled:
+        compile_parts(cvae, cpc, inverse)
     bank, banks, cpc_images = cpc_batch(frames, cpc_cfg)
 
     def inference(call: Callable[[], object]) -> Callable[[], object]:
@@ -108,6 +126,23 @@ def _rate_row(part: Part, reference: float, repeats: int) -> str:
     )
 
 
+def _compile_rows(eager: list[Part], compiled: list[Part], repeats: int, rounds: int) -> list[str]:
+    """Per part: the first two compiled calls' seconds, then the median of each round's median time,
+    eager and compiled alternating."""
+    rows = []
+    for plain, fast in zip(eager, compiled, strict=True):
+        started = time.perf_counter()
+        fast.call(), fast.call()
+        compiling = time.perf_counter() - started
+        times: dict[str, list[float]] = {"eager": [], "compiled": []}
+        for _ in range(rounds):
+            times["eager"].append(median_seconds(plain.call, repeats))
+            times["compiled"].append(median_seconds(fast.call, repeats))
+        e, c = (float(np.median(times[k])) for k in ("eager", "compiled"))
+        rows.append(f"{plain.name:22s} {compiling:9.1f} {e * 1e3:9.1f} {c * 1e3:9.1f} {e / c:7.2f}")
+    return rows
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--preset", default="quick")
@@ -119,6 +154,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--channels-last", action="store_true", help="networks and inputs in channels-last memory format"
     )
+    parser.add_argument("--compile", action="store_true", help="also time the networks under torch.compile")
+    parser.add_argument("--rounds", type=int, default=3, help="alternating eager/compiled rounds")
     args = parser.parse_args(argv)
     threads = torch.get_num_threads()
     torch.set_num_threads(args.threads)
@@ -130,8 +167,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{precision}, {args.threads} thread(s): matmul {args.matmul_size}^2 {reference:.1f} GFLOP/s"
             )
             print(f"{'part':22s} {'MFLOP/img':>10s} {'images/s':>10s} {'GFLOP/s':>9s} {'/matmul':>7s}")
-            for part in parts(args.preset, precision, args.batch, args.channels_last):
+            eager = parts(args.preset, precision, args.batch, args.channels_last)
+            for part in eager:
                 print(_rate_row(part, reference, args.repeats))
+            if args.compile:
+                compiled = parts(args.preset, precision, args.batch, args.channels_last, compiled=True)
+                heads = ("compile s", "eager ms", "comp. ms")
+                print(f"{'torch.compile':22s} " + " ".join(f"{h:>9s}" for h in heads) + f" {'speed-up':>7s}")
+                for row in _compile_rows(eager, compiled, args.repeats, args.rounds):
+                    print(row)
     finally:
         torch.set_num_threads(threads)
     return 0

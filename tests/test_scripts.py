@@ -213,6 +213,20 @@ def test_arithmetic_rate_counts_each_networks_flops_and_rate_against_a_matmul(ca
     assert float(rows["cvae train step"][0]) > float(rows["cvae decode (sample)"][0])  # backward adds work
 
 
+def test_arithmetic_rate_compiles_every_sub_network_and_times_both_in_alternating_rounds() -> None:
+    arithmetic_rate = script("benchmarks", "arithmetic_rate")
+    net = torch.nn.Sequential(torch.nn.Linear(2, 2), torch.nn.ReLU())
+    arithmetic_rate.compile_parts(net)
+    assert all(child._compiled_call_impl is not None for child in net.children())
+    calls: list[str] = []
+    eager = [arithmetic_rate.Part("a", 1, lambda: calls.append("eager"))]
+    compiled = [arithmetic_rate.Part("a", 1, lambda: calls.append("compiled"))]
+    (row,) = arithmetic_rate._compile_rows(eager, compiled, repeats=1, rounds=2)
+    assert row.split()[0] == "a" and len(row.split()) == 5
+    # two first compiled calls, then per round a warm-up of two and one timed call of each, eager first
+    assert calls == ["compiled"] * 2 + (["eager"] * 3 + ["compiled"] * 3) * 2
+
+
 @pytest.mark.slow
 def test_peak_memory_measures_collection_and_training_with_and_without_a_budget(capsys) -> None:
     peak_memory = script("benchmarks", "peak_memory")
