@@ -117,7 +117,10 @@ ENCODER_OPTIONS = (ConfigOption(CpcConfig, "encoder"), ConfigOption(CpcConfig, "
 """The energy model's and the inverse model's choice of encoder (the two configs' fields read alike)."""
 
 
-@with_options(STAGE, (*CPC_OPTIONS, *ENCODER_OPTIONS, *MEMORY_OPTIONS))
+K_DECAY = ConfigOption(CpcConfig, "k_decay", 0, strictly=True)
+
+
+@with_options(STAGE, (*CPC_OPTIONS, K_DECAY, *ENCODER_OPTIONS, *MEMORY_OPTIONS))
 def train_cpc_command(
     dataset: DatasetRef = None, cvae: CvaeRef = None, *, overrides: Overrides, common: Common
 ) -> None:

@@ -99,6 +99,10 @@ class CpcConfig(EncoderConfig):
     """Smallest step ahead of a positive (0 pairs a frame with itself and teaches no reachability)."""
     max_k: int = 2
     """Positives are the frame k steps ahead in the same trajectory, k drawn from min_k..max_k."""
+    k_decay: float = keyless(1.0)
+    """How a positive's k is drawn: 1, uniformly from min_k..max_k; below 1, with weight k_decay ** (k -
+    min_k), so that the energy model links a frame most strongly to its next few steps while positives up
+    to max_k still teach what lies between (a temporal distance, as a discounted future)."""
     negatives: int = 16
     """Extra negatives per context drawn from other frames of that context."""
     altered_negatives: int = keyless(0)

@@ -120,10 +120,15 @@ class Frames:
         return resident[rng.choice(len(resident), n, replace=len(resident) < n)]
 
     def sample_index(
-        self, rng: np.random.Generator, n: int, max_ahead: int, min_ahead: int = 1
+        self, rng: np.random.Generator, n: int, max_ahead: int, min_ahead: int = 1, decay: float = 1.0
     ) -> tuple[np.ndarray, ...]:
-        """n random (context, trajectory, time, k): min_ahead <= k <= max_ahead, time + k <= length."""
-        k = rng.integers(min_ahead, min(max_ahead, self.length) + 1, size=n)
+        """n random (context, trajectory, time, k): min_ahead <= k <= max_ahead, time + k <= length, k
+        drawn as `steps_ahead` draws it."""
+        top = min(max_ahead, self.length)
+        if decay == 1.0:
+            k = rng.integers(min_ahead, top + 1, size=n)
+        else:
+            k = min_ahead + steps_ahead(rng, np.full(n, top - min_ahead + 1), decay)
         t = (rng.random(n) * (self.length - k + 1)).astype(np.int64)
         c = self.sample_contexts(rng, n)
         j = rng.integers(self.n_trajectories, size=n)
@@ -147,6 +152,16 @@ class Frames:
             window.make_resident(block)
             yield from block.tolist()
         window.make_resident(before)
+
+
+def steps_ahead(rng: np.random.Generator, choices: np.ndarray, decay: float) -> np.ndarray:
+    """For each entry m of `choices`, an i in 0..m-1 with probability proportional to decay ** i (a
+    geometric law cut at m, drawn by inverting its distribution function); decay 1 is uniform."""
+    u = rng.random(len(choices))
+    if decay == 1.0:
+        return (u * choices).astype(np.int64)
+    i = np.floor(np.log1p(-u * (1.0 - decay ** choices.astype(np.float64))) / np.log(decay))
+    return np.clip(i, 0, choices - 1).astype(np.int64)
 
 
 def float_images(images: torch.Tensor, device: torch.device) -> torch.Tensor:

@@ -10,6 +10,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from stages.data.datasets import steps_ahead
+
 Strata = Callable[[np.ndarray], np.ndarray]
 """A domain's integer stratum per state, for states (..., state_dim) (`DomainSpec.anchor_strata`)."""
 
@@ -35,10 +37,16 @@ class BalancedAnchors:
         return cls(tuple(members), length)
 
     def sample(
-        self, rng: np.random.Generator, contexts: np.ndarray, max_ahead: int, min_ahead: int = 1
+        self,
+        rng: np.random.Generator,
+        contexts: np.ndarray,
+        max_ahead: int,
+        min_ahead: int = 1,
+        decay: float = 1.0,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(trajectory, time, k) for anchors of these contexts: a stratum of the anchor's context drawn
-        uniformly, a frame of it uniformly, then min_ahead <= k <= max_ahead with time + k <= length."""
+        uniformly, a frame of it uniformly, then min_ahead <= k <= max_ahead with time + k <= length, as
+        `steps_ahead` draws it."""
         flat = np.empty(len(contexts), np.int64)
         for context in np.unique(contexts):
             where = np.flatnonzero(contexts == context)
@@ -49,7 +57,7 @@ class BalancedAnchors:
                 flat[picked] = group[rng.integers(len(group), size=len(picked))]
         j, t = np.divmod(flat, self.length + 1)
         top = np.minimum(max_ahead, self.length - t)
-        k = min_ahead + (rng.random(len(t)) * (top - min_ahead + 1)).astype(np.int64)
+        k = min_ahead + steps_ahead(rng, top - min_ahead + 1, decay)
         return j, t, k
 
 

@@ -54,9 +54,9 @@ def contrastive_logits(
     H = config.hallucinated_negatives if bank is not None else 0
     cc = np.repeat(c, P)
     if anchors is None:
-        _, j, t, k = frames.sample_index(rng, G * P, config.max_k, config.min_k)
+        _, j, t, k = frames.sample_index(rng, G * P, config.max_k, config.min_k, config.k_decay)
     else:
-        j, t, k = anchors.sample(rng, cc, config.max_k, config.min_k)
+        j, t, k = anchors.sample(rng, cc, config.max_k, config.min_k, config.k_decay)
     _, jn, tn, _ = frames.sample_index(rng, G * M, 1)
     positives = frames.observations[cc, j, t + k]
     parts = [frames.observations[cc, j, t], positives, frames.observations[np.repeat(c, M), jn, tn]]

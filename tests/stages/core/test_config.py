@@ -73,3 +73,12 @@ def test_a_domain_replaces_only_its_own_preset_values() -> None:
     assert (paper.n_contexts, paper.n_trajectories, paper.trajectory_length) == (400, 30, 100)
     assert preset_config(config.HallucinateConfig, "paper", "obstacle").n_samples == 500
     assert preset_config(config.HallucinateConfig, "quick", "obstacle").n_samples == 2000
+
+
+def test_a_decay_of_positives_enters_the_energy_models_key_only_when_set() -> None:
+    plain = preset_config(config.CpcConfig, "quick", "arm")
+    assert "k_decay" not in as_params(plain)
+    decayed = as_params(preset_config(config.CpcConfig, "quick", "arm", k_decay=0.7))
+    assert decayed["k_decay"] == 0.7 and {k: v for k, v in decayed.items() if k != "k_decay"} == as_params(
+        plain
+    )

@@ -6,7 +6,7 @@ import torch
 from artifacts.errors import HtmError
 from stages.core.config import MemoryConfig
 from stages.core.window import Window, plan_window
-from stages.data.datasets import ContextWindow, load_frames
+from stages.data.datasets import ContextWindow, load_frames, steps_ahead
 from stages.data.images import resize
 
 
@@ -96,3 +96,21 @@ def test_visiting_each_context_reads_them_all_and_restores_the_window(tiny_pipel
     assert visited == list(range(6)) == list(whole.each_context())
     assert np.array_equal(frames.resident, before)
     assert torch.equal(frames.observations[before, 1], whole.observations[before, 1])
+
+
+@pytest.mark.parametrize("decay", [0.5, 0.8, 1.5])
+def test_steps_ahead_follow_a_geometric_law_cut_at_each_entry(decay: float) -> None:
+    choices = np.repeat([1, 4, 10], 40_000)
+    drawn = steps_ahead(np.random.default_rng(0), choices, decay)
+    assert np.all(drawn[choices == 1] == 0)
+    for m in (4, 10):
+        weights = decay ** np.arange(m)
+        expected = weights / weights.sum()
+        seen = np.bincount(drawn[choices == m], minlength=m) / 40_000
+        assert len(seen) == m and np.allclose(seen, expected, atol=0.01), (m, seen, expected)
+
+
+def test_steps_ahead_at_decay_one_draw_as_the_uniform_sampler_did() -> None:
+    choices = np.array([3, 7, 1, 10] * 50)
+    uniform = (np.random.default_rng(4).random(len(choices)) * choices).astype(np.int64)
+    assert np.array_equal(steps_ahead(np.random.default_rng(4), choices, 1.0), uniform)
