@@ -13,7 +13,7 @@ TEST_WORKERS ?= 2
 CONSTRAINTS := htmcli/constraints.txt
 export MUJOCO_GL ?= egl
 
-.PHONY: install test test-benchmarks lint demo clean-store
+.PHONY: install style lint test test-benchmarks demo clean-store
 
 $(VENV)/.installed: pyproject.toml Makefile $(CONSTRAINTS)
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -25,14 +25,25 @@ $(VENV)/.installed: pyproject.toml Makefile $(CONSTRAINTS)
 
 install: $(VENV)/.installed
 
-lint: install
+MYPY_PATHS := htmcli stages artifacts benchmarks tools
+
+style: install
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
-	$(PY) -m mypy htmcli stages artifacts benchmarks tools
 	for script in benchmarks/*.sh tools/*.sh; do bash -n "$$script" || exit 1; done
 
-test: lint
-	$(PY) -m pytest -n $(TEST_WORKERS) --dist worksteal
+lint: style
+	$(PY) -m mypy $(MYPY_PATHS)
+
+# mypy runs beside the suite: without a cache it keeps one core busy for about 50 s, and the suite leaves
+# about a fifth of the two cores idle while its tests wait on the processes they start. Either failing
+# fails the target; mypy's report is printed after the suite's.
+test: style
+	@echo "$(PY) -m mypy $(MYPY_PATHS) &  $(PY) -m pytest -n $(TEST_WORKERS) --dist worksteal"
+	@$(PY) -m mypy $(MYPY_PATHS) > $(VENV)/mypy.log 2>&1 & types=$$!; \
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist worksteal; tests=$$?; \
+	wait $$types; typed=$$?; echo "mypy:"; cat $(VENV)/mypy.log; \
+	test $$tests -eq 0 && test $$typed -eq 0
 
 test-benchmarks: install
 	$(PY) -m pytest -m benchmark_script
