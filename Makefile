@@ -13,7 +13,7 @@ TEST_WORKERS ?= 2
 CONSTRAINTS := htmcli/constraints.txt
 export MUJOCO_GL ?= egl
 
-.PHONY: install style lint test test-benchmarks demo clean-store
+.PHONY: install test test-benchmarks lint demo clean-store
 
 $(VENV)/.installed: pyproject.toml Makefile $(CONSTRAINTS)
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -26,24 +26,17 @@ $(VENV)/.installed: pyproject.toml Makefile $(CONSTRAINTS)
 install: $(VENV)/.installed
 
 MYPY_PATHS := htmcli stages artifacts benchmarks tools
+# mypy's worker processes: without a cache (a fresh clone) one takes 49 s here, two 31 s.
+MYPY_WORKERS ?= 2
 
-style: install
+lint: install
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
+	$(PY) -m mypy --num-workers $(MYPY_WORKERS) $(MYPY_PATHS)
 	for script in benchmarks/*.sh tools/*.sh; do bash -n "$$script" || exit 1; done
 
-lint: style
-	$(PY) -m mypy $(MYPY_PATHS)
-
-# mypy runs beside the suite: without a cache it keeps one core busy for about 50 s, and the suite leaves
-# about a fifth of the two cores idle while its tests wait on the processes they start. Either failing
-# fails the target; mypy's report is printed after the suite's.
-test: style
-	@echo "$(PY) -m mypy $(MYPY_PATHS) &  $(PY) -m pytest -n $(TEST_WORKERS) --dist worksteal"
-	@$(PY) -m mypy $(MYPY_PATHS) > $(VENV)/mypy.log 2>&1 & types=$$!; \
-	$(PY) -m pytest -n $(TEST_WORKERS) --dist worksteal; tests=$$?; \
-	wait $$types; typed=$$?; echo "mypy:"; cat $(VENV)/mypy.log; \
-	test $$tests -eq 0 && test $$typed -eq 0
+test: lint
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist worksteal
 
 test-benchmarks: install
 	$(PY) -m pytest -m benchmark_script
