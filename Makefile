@@ -18,9 +18,12 @@ export MUJOCO_GL ?= egl
 $(VENV)/.installed: pyproject.toml Makefile $(CONSTRAINTS)
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -c $(CONSTRAINTS) "$(TORCH)"
-	$(PY) -m pip install --quiet -c $(CONSTRAINTS) -e ".[dev,cluster,ogbench]"
-	$(PY) -m pip install --quiet -c $(CONSTRAINTS) --no-deps "$(METAWORLD)"
+	$(PY) -m pip install --quiet --no-compile -c $(CONSTRAINTS) "$(TORCH)"
+	$(PY) -m pip install --quiet --no-compile -c $(CONSTRAINTS) -e ".[dev,cluster,ogbench]"
+	$(PY) -m pip install --quiet --no-compile -c $(CONSTRAINTS) --no-deps "$(METAWORLD)"
+	@# pip byte-compiles one file at a time; compileall uses every core (68 s for the three installs against
+	@# 85 s here). A file that is not Python 3, which pip skips too, makes compileall exit 1.
+	-$(PY) -m compileall -q -j 0 "$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" > /dev/null
 	touch $@
 
 install: $(VENV)/.installed
