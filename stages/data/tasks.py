@@ -90,16 +90,22 @@ def _valid_pair(
     return domain.sample_state(context, rng), domain.sample_state(context, rng)
 
 
-def task_from_json(data: Any, where: str) -> Task:
+def task_from_json(data: Any, where: str, domains: dict[str, Domain] | None = None) -> Task:
+    """A task read from its JSON object and checked by its domain; `domains`, when given, keeps each
+    domain built once for the tasks that follow (a simulator can take seconds to build) and its owner
+    closes them."""
     if not isinstance(data, dict):
         raise HtmError(f"{where}: a task must be a JSON object with domain, context, start and goal")
     missing = [k for k in ("domain", "context", "start", "goal") if k not in data]
     if missing:
         raise HtmError(f"{where}: the task lacks {', '.join(missing)}; see `htm task --help` for the format")
+    name = str(data["domain"])
     try:
-        domain = make_domain(str(data["domain"]))
+        domain = domains[name] if domains is not None and name in domains else make_domain(name)
     except ValueError as exc:
         raise HtmError(f"{where}: {exc}") from exc
+    if domains is not None:
+        domains[name] = domain
     try:
         context = domain.context_from_json(data["context"])
         start, goal = domain.state_from_json(data["start"]), domain.state_from_json(data["goal"])
@@ -115,7 +121,8 @@ def task_from_json(data: Any, where: str) -> Task:
         raise HtmError(f"{where}: {problem}")
     for warning in domain.context_warnings(context):
         progress.warn(f"{where}: {warning}")
-    domain.close()
+    if domains is None:
+        domain.close()
     return Task(
         domain=str(data["domain"]),
         context=context,
@@ -165,15 +172,22 @@ def read_tasks(path: Path) -> list[Task]:
         return [task_from_json(json.loads(text), str(path))]
     except json.JSONDecodeError:
         pass
-    tasks = []
-    for number, line in enumerate(text.splitlines(), start=1):
-        if not line.strip():
-            continue
-        try:
-            data = json.loads(line)
-        except json.JSONDecodeError as exc:
-            raise HtmError(f"{path}:{number}: not valid JSON ({exc.msg}); one task object per line") from exc
-        tasks.append(task_from_json(data, f"{path}:{number}"))
+    tasks: list[Task] = []
+    domains: dict[str, Domain] = {}
+    try:
+        for number, line in enumerate(text.splitlines(), start=1):
+            if not line.strip():
+                continue
+            try:
+                data = json.loads(line)
+            except json.JSONDecodeError as exc:
+                raise HtmError(
+                    f"{path}:{number}: not valid JSON ({exc.msg}); one task object per line"
+                ) from exc
+            tasks.append(task_from_json(data, f"{path}:{number}", domains))
+    finally:
+        for domain in domains.values():
+            domain.close()
     if not tasks:
         raise HtmError(f"task file {path} holds no task")
     return tasks

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from artifacts.errors import HtmError
-from stages.data.tasks import read_tasks
+from stages.data.tasks import held_out_task, read_tasks
+from stages.domains import make_domain
 
 
 def task_file(tmp_path: Path, wall: list[float], start: list[float], goal: list[float]) -> Path:
@@ -40,3 +41,26 @@ def test_a_binary_task_file_says_it_is_not_text(tmp_path: Path) -> None:
     path.write_bytes(b'{"domain": \xff\xfe}')
     with pytest.raises(HtmError, match=r"not UTF-8 text \(byte 11 is 0xff\)"):
         read_tasks(path)
+
+
+def test_a_task_file_builds_each_domain_once_and_closes_it(tmp_path: Path, monkeypatch) -> None:
+    from stages.data import tasks as task_module
+
+    built: list[object] = []
+    closed: list[object] = []
+
+    def counted(name: str) -> object:
+        domain = make_domain(name)
+        built.append(domain)
+        original = domain.close
+        domain.close = lambda: (closed.append(domain), original())[1]  # type: ignore[method-assign]
+        return domain
+
+    monkeypatch.setattr(task_module, "make_domain", counted)
+    wall = make_domain("wall")
+    lines = [json.dumps(held_out_task(wall, "test", i).to_json(wall)) for i in range(3)]
+    wall.close()
+    path = tmp_path / "tasks.jsonl"
+    path.write_text("\n".join(lines) + "\n")
+    assert len(read_tasks(path)) == 3
+    assert len(built) == 1 and closed == built
