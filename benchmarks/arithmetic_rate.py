@@ -132,7 +132,8 @@ def _compile_rows(eager: list[Part], compiled: list[Part], repeats: int, rounds:
     rows = []
     for plain, fast in zip(eager, compiled, strict=True):
         started = time.perf_counter()
-        fast.call(), fast.call()
+        for _ in range(2):
+            fast.call()
         compiling = time.perf_counter() - started
         times: dict[str, list[float]] = {"eager": [], "compiled": []}
         for _ in range(rounds):

@@ -18,9 +18,8 @@ import torch
 from artifacts.h5io import read_json_attr
 from stages.control.episode import Limits
 from stages.core.config import ExecuteConfig
-from stages.data.tasks import Task, task_from_json
+from stages.data.tasks import Task, domains_built_once, task_from_json
 from stages.domains import domain_spec, make_domain
-from stages.domains.base import Domain
 from stages.domains.obstacle import geometry as obstacle_geometry
 from stages.settings.presets import preset_config
 
@@ -126,15 +125,11 @@ class Outcome:
 def stored_tasks(f: h5py.File) -> list[Task]:
     """The tasks an evaluation artifact records, read back through the task-file format (one domain built
     for all of them, as a task file's lines share one)."""
-    domains: dict[str, Domain] = {}
-    try:
+    with domains_built_once() as domains:
         return [
             task_from_json(data, f"{f.filename} task {i}", domains)
             for i, data in enumerate(read_json_attr(f, "tasks"))
         ]
-    finally:
-        for domain in domains.values():
-            domain.close()
 
 
 def scored_again(group: h5py.Group, tasks: list[Task], preset: str = "tiny") -> list[Outcome]:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -90,22 +92,35 @@ def _valid_pair(
     return domain.sample_state(context, rng), domain.sample_state(context, rng)
 
 
+@contextmanager
+def domains_built_once() -> Iterator[dict[str, Domain]]:
+    """Domains by name for `task_from_json` to build once and reuse across many tasks (a simulator can take
+    seconds to build); all of them are closed when the block ends."""
+    domains: dict[str, Domain] = {}
+    try:
+        yield domains
+    finally:
+        for domain in domains.values():
+            domain.close()
+
+
 def task_from_json(data: Any, where: str, domains: dict[str, Domain] | None = None) -> Task:
-    """A task read from its JSON object and checked by its domain; `domains`, when given, keeps each
-    domain built once for the tasks that follow (a simulator can take seconds to build) and its owner
-    closes them."""
+    """A task read from its JSON object and checked by its domain, which comes from `domains` (of
+    `domains_built_once`) when given, else is built for this task alone."""
     if not isinstance(data, dict):
         raise HtmError(f"{where}: a task must be a JSON object with domain, context, start and goal")
     missing = [k for k in ("domain", "context", "start", "goal") if k not in data]
     if missing:
         raise HtmError(f"{where}: the task lacks {', '.join(missing)}; see `htm task --help` for the format")
     name = str(data["domain"])
-    try:
-        domain = domains[name] if domains is not None and name in domains else make_domain(name)
-    except ValueError as exc:
-        raise HtmError(f"{where}: {exc}") from exc
-    if domains is not None:
-        domains[name] = domain
+    owned = domains is None
+    domains = {} if domains is None else domains
+    if name not in domains:
+        try:
+            domains[name] = make_domain(name)
+        except ValueError as exc:
+            raise HtmError(f"{where}: {exc}") from exc
+    domain = domains[name]
     try:
         context = domain.context_from_json(data["context"])
         start, goal = domain.state_from_json(data["start"]), domain.state_from_json(data["goal"])
@@ -121,10 +136,10 @@ def task_from_json(data: Any, where: str, domains: dict[str, Domain] | None = No
         raise HtmError(f"{where}: {problem}")
     for warning in domain.context_warnings(context):
         progress.warn(f"{where}: {warning}")
-    if domains is None:
+    if owned:
         domain.close()
     return Task(
-        domain=str(data["domain"]),
+        domain=name,
         context=context,
         start=start,
         goal=goal,
@@ -173,8 +188,7 @@ def read_tasks(path: Path) -> list[Task]:
     except json.JSONDecodeError:
         pass
     tasks: list[Task] = []
-    domains: dict[str, Domain] = {}
-    try:
+    with domains_built_once() as domains:
         for number, line in enumerate(text.splitlines(), start=1):
             if not line.strip():
                 continue
@@ -185,9 +199,6 @@ def read_tasks(path: Path) -> list[Task]:
                     f"{path}:{number}: not valid JSON ({exc.msg}); one task object per line"
                 ) from exc
             tasks.append(task_from_json(data, f"{path}:{number}", domains))
-    finally:
-        for domain in domains.values():
-            domain.close()
     if not tasks:
         raise HtmError(f"task file {path} holds no task")
     return tasks
