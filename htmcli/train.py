@@ -79,6 +79,8 @@ def memory_config(common: Common, overrides: Overrides) -> MemoryConfig:
         ConfigOption(CvaeConfig, "sigma", 0, strictly=True),
         ConfigOption(CvaeConfig, "foreground_weight", 1),
         ConfigOption(CvaeConfig, "decoder"),
+        ConfigOption(CvaeConfig, "decoder_width", 0),
+        ConfigOption(CvaeConfig, "mix_kernel", 1),
         ConfigOption(CvaeConfig, "condition"),
         *MEMORY_OPTIONS,
     ),

@@ -57,6 +57,12 @@ class CvaeConfig(NetworkConfig):
     """Weight in the reconstruction loss of the pixels where an image differs from its context image (the
     agent), against 1 for the rest: above 1 keeps a decoder from learning the bare scene when the agent
     is a few pixels."""
+    decoder_width: int = keyless(0)
+    """Channels of the `paint` decoder's full-resolution layers (0: the first of `channels`): most of a
+    decoded image's arithmetic is there, and it falls with the square of this width."""
+    mix_kernel: int = keyless(3)
+    """Side (odd) of the `paint` decoder's convolution over its features and the context image at full
+    resolution; 1 mixes each pixel alone, with a ninth of the arithmetic."""
     decoder: str = keyless("paint")
     """`paint`: a convolutional decoder paints the agent over the context image; `object`: the context's own
     agent (what differs from the scene's median background) is moved and turned to the pose in z, for a

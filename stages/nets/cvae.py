@@ -24,18 +24,29 @@ class CVAE(nn.Module):
     activations in the CPU's caches and gives the same images. On a 2-core CPU in float32, 256 at a time
     take 1.9 times as long, 1,500 at once longer still; in bfloat16, 64 and 256 take about as long."""
 
-    def __init__(self, image_size: int, latent_dim: int, channels: tuple[int, ...]) -> None:
+    def __init__(
+        self,
+        image_size: int,
+        latent_dim: int,
+        channels: tuple[int, ...],
+        decoder_width: int = 0,
+        mix_kernel: int = 3,
+    ) -> None:
         super().__init__()
         self.hparams: dict[str, Any] = {
             "image_size": image_size,
             "latent_dim": latent_dim,
             "channels": list(channels),
+            **({"decoder_width": decoder_width} if decoder_width else {}),
+            **({"mix_kernel": mix_kernel} if mix_kernel != 3 else {}),
         }
         context_dim = 64
         self.context_encoder = ConvEncoder(3, image_size, channels, context_dim)
         self.posterior = ConvEncoder(6, image_size, channels, 2 * latent_dim)
         self.prior = nn.Sequential(nn.LeakyReLU(0.2), nn.Linear(context_dim, 2 * latent_dim))
-        self.decoder = ContextDecoder(latent_dim, context_dim, image_size, channels)
+        self.decoder = ContextDecoder(
+            latent_dim, context_dim, image_size, channels, decoder_width, mix_kernel
+        )
         self.latent_dim = latent_dim
 
     def losses(

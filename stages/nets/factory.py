@@ -15,14 +15,21 @@ from stages.nets.inverse import InverseModel
 DECODERS = ("paint", "object")
 
 
-def make_cvae(image_size: int, latent_dim: int, channels: tuple[int, ...], decoder: str) -> CVAE:
+def make_cvae(
+    image_size: int,
+    latent_dim: int,
+    channels: tuple[int, ...],
+    decoder: str,
+    decoder_width: int = 0,
+    mix_kernel: int = 3,
+) -> CVAE:
     if decoder == "object":
         from stages.nets.object_cvae import ObjectCVAE
 
         return ObjectCVAE(image_size, latent_dim, channels)
     if decoder != "paint":
         raise ValueError(f"unknown CVAE decoder {decoder!r}; choose one of {', '.join(DECODERS)}")
-    return CVAE(image_size, latent_dim, channels)
+    return CVAE(image_size, latent_dim, channels, decoder_width, mix_kernel)
 
 
 def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
@@ -32,7 +39,14 @@ def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
     channels = tuple(hparams["channels"])
     if kind == "cvae":
         cvae = from_params(CvaeConfig, hparams)
-        return make_cvae(cvae.image_size, hparams["latent_dim"], channels, cvae.decoder)
+        return make_cvae(
+            cvae.image_size,
+            hparams["latent_dim"],
+            channels,
+            cvae.decoder,
+            cvae.decoder_width,
+            cvae.mix_kernel,
+        )
     encoder = from_params(EncoderConfig, hparams)
     if kind in ("connectivity", "classifier"):
         return Connectivity(

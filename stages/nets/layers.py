@@ -44,21 +44,31 @@ class ContextDecoder(nn.Module):
     scene is right from the first update and the likelihood's gradient goes to what moves.
     """
 
-    def __init__(self, latent_dim: int, context_dim: int, image_size: int, channels: tuple[int, ...]) -> None:
+    def __init__(
+        self,
+        latent_dim: int,
+        context_dim: int,
+        image_size: int,
+        channels: tuple[int, ...],
+        top_width: int = 0,
+        mix_kernel: int = 3,
+    ) -> None:
+        """`top_width`: channels at full resolution (0: the first of `channels`); `mix_kernel`: side of
+        the convolution over the features and the context image there."""
         super().__init__()
         widths = tuple(reversed(channels))
+        top = top_width or widths[-1]
         self.side = image_size // 2 ** len(channels)
         self.widths = widths
         self.fc = nn.Linear(latent_dim + context_dim, widths[0] * self.side * self.side)
         ups: list[nn.Module] = []
-        for w_in, w_out in zip(widths, (*widths[1:], widths[-1]), strict=True):
+        for w_in, w_out in zip(widths, (*widths[1:], top), strict=True):
             ups += [nn.ConvTranspose2d(w_in, w_out, 4, stride=2, padding=1), nn.LeakyReLU(0.2)]
         self.up = nn.Sequential(*ups)
-        paint = nn.Conv2d(widths[-1], 4, 3, padding=1)
+        paint = nn.Conv2d(top, 4, 3, padding=1)
         nn.init.constant_(paint.bias[:1], -3.0)  # type: ignore[index]
-        self.out = nn.Sequential(
-            nn.Conv2d(widths[-1] + 3, widths[-1], 3, padding=1), nn.LeakyReLU(0.2), paint
-        )
+        mix = nn.Conv2d(top + 3, top, mix_kernel, padding=mix_kernel // 2)
+        self.out = nn.Sequential(mix, nn.LeakyReLU(0.2), paint)
 
     def forward(self, z: torch.Tensor, h_context: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
         """`context`: one image per sample (B, 3, H, W), or one shared by all of them (1, 3, H, W)."""

@@ -19,12 +19,13 @@ def normalised_log_scores(log_scores: np.ndarray) -> np.ndarray:
     return masked - logsumexp(masked, axis=1, keepdims=True)
 
 
-def edge_weights(log_scores: np.ndarray, weight: str) -> np.ndarray:
+def edge_weights(log_scores: np.ndarray, weight: str, log_p: np.ndarray | None = None) -> np.ndarray:
     """Weight of edge i -> j: the density ratio sum_s f(i, s) / f(i, j), the energy 1 / f(i, j), or
     `binary` (SPTM's): 1 for every edge, so that which edges exist is decided by the pruning threshold
-    alone and the search finds the path of fewest edges above it."""
+    alone and the search finds the path of fewest edges above it. `log_p`: the scores' normalised log p
+    when already computed."""
     if weight == "density":
-        return np.exp(-normalised_log_scores(log_scores))
+        return np.exp(-(normalised_log_scores(log_scores) if log_p is None else log_p))
     if weight == "energy":
         shifted = log_scores - log_scores.max()
         weights = np.exp(-np.clip(shifted, -80, 0))
@@ -47,16 +48,15 @@ def connecting_threshold(log_p: np.ndarray, start: int, goal: int) -> float:
     n = len(log_p)
     edges = np.where(np.isfinite(log_p), log_p, -np.inf)
     np.fill_diagonal(edges, -np.inf)
-    finite = edges[np.isfinite(edges)]
     if start == goal:
-        return float(finite.max())
+        return float(edges[np.isfinite(edges)].max())
     width = np.full(n, -np.inf)
     width[start] = np.inf
     open_nodes = np.ones(n, dtype=bool)
     while True:
         u = int(np.argmax(np.where(open_nodes, width, -np.inf)))
         if not open_nodes[u] or width[u] == -np.inf:
-            return float(finite.min())
+            return float(edges[np.isfinite(edges)].min())
         if u == goal:
             return float(width[goal])
         open_nodes[u] = False
@@ -83,7 +83,7 @@ def shortest_path(
     """Dijkstra from start to goal over edge weights raised to `power`; `prune` keeps only edges with
     p >= slack x the tightest connecting p."""
     log_p = normalised_log_scores(log_scores)
-    weights = edge_weights(log_scores, weight)
+    weights = edge_weights(log_scores, weight, log_p)
     if power != 1.0:
         weights = weights**power
     threshold = -np.inf

@@ -77,7 +77,14 @@ def background_sample(frames: Frames, device: torch.device) -> torch.Tensor:
 
 
 def new_cvae(config: CvaeConfig, frames: Frames, device: torch.device) -> CVAE:
-    model = make_cvae(config.image_size, config.latent_dim, config.channels, config.decoder).to(device)
+    model = make_cvae(
+        config.image_size,
+        config.latent_dim,
+        config.channels,
+        config.decoder,
+        config.decoder_width,
+        config.mix_kernel,
+    ).to(device)
     if isinstance(model, ObjectCVAE):
         model.set_background(background_sample(frames, device))
     return model
@@ -99,6 +106,10 @@ def train_cvae(
         raise HtmError(f"unknown --decoder {config.decoder!r}; choose one of {', '.join(DECODERS)}")
     if config.condition not in CONDITIONS:
         raise HtmError(f"unknown --condition {config.condition!r}; choose one of {', '.join(CONDITIONS)}")
+    if config.mix_kernel % 2 == 0:
+        raise HtmError(f"--mix-kernel must be odd (1, 3, 5 ...), not {config.mix_kernel}")
+    if config.decoder != "paint" and (config.decoder_width or config.mix_kernel != 3):
+        raise HtmError("--decoder-width and --mix-kernel shape the paint decoder; pass --decoder paint")
     if config.condition == "first-frame" and config.decoder != "paint":
         raise HtmError("--condition first-frame needs --decoder paint; pass --decoder paint")
     config = resolved(config, device.type)

@@ -71,6 +71,14 @@ CASES: dict[str, tuple[object, str]] = {
         lambda i: ["train-cvae", "--preset", "tiny", "--decoder", "warp"],
         "unknown --decoder 'warp'; choose one of paint, object",
     ),
+    "even mix kernel": (
+        lambda i: ["train-cvae", "--preset", "tiny", "--mix-kernel", "2"],
+        "--mix-kernel must be odd (1, 3, 5 ...), not 2",
+    ),
+    "decoder width of the object decoder": (
+        lambda i: ["train-cvae", "--preset", "tiny", "--decoder", "object", "--decoder-width", "8"],
+        "--decoder-width and --mix-kernel shape the paint decoder; pass --decoder paint",
+    ),
     "unknown encoder": (
         lambda i: ["train-cpc", "--preset", "tiny", "--encoder", "dense"],
         "unknown --encoder 'dense'; choose one of conv, keypoints, both",

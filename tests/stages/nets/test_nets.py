@@ -119,3 +119,33 @@ def test_the_latent_reencoding_error_is_the_prior_scaled_distance_to_the_posteri
     assert torch.allclose(images, cvae.sample(context, n, torch.Generator().manual_seed(3)))
     assert errors.shape == (n,) and torch.allclose(errors, expected, rtol=1e-4, atol=1e-6)
     assert cvae.latent_reencoding_error(images, cvae.latents_of(images, context), context).abs().max() < 1e-8
+
+
+def full_resolution_macs(cvae: CVAE) -> int:
+    """Multiply-adds per image of the decoder's two convolutions at full resolution."""
+    mix, _, paint = cvae.decoder.out
+    pixels = 32 * 32
+    return sum(pixels * conv.weight.numel() for conv in (mix, paint))
+
+
+def test_a_narrow_decoder_does_less_full_resolution_arithmetic_and_is_rebuilt_as_it_was_trained() -> None:
+    torch.manual_seed(0)
+    preset = CVAE(32, 4, (8, 16, 32))
+    narrow = CVAE(32, 4, (8, 16, 32), decoder_width=4, mix_kernel=1)
+    assert narrow.decoder.out[0].kernel_size == (1, 1)
+    assert narrow.decoder.out[2].in_channels == 4
+    assert full_resolution_macs(narrow) * 6 < full_resolution_macs(preset)
+    rebuilt = build("cvae", narrow.hparams)
+    rebuilt.load_state_dict(narrow.state_dict())
+    z, context = torch.randn(5, 4), torch.rand(1, 3, 32, 32)
+    with torch.no_grad():
+        images = decode(narrow, z, context, True)
+        assert images.shape == (5, 3, 32, 32)
+        assert torch.equal(images, decode(rebuilt, z, context, True))  # type: ignore[arg-type]
+
+
+def test_the_preset_decoder_keeps_its_hyperparameters_and_cache_key() -> None:
+    assert CVAE(32, 4, (8, 16, 32)).hparams == {"image_size": 32, "latent_dim": 4, "channels": [8, 16, 32]}
+    assert not {"decoder_width", "mix_kernel"} & set(as_params(CvaeConfig()))
+    narrow = as_params(CvaeConfig(decoder_width=16, mix_kernel=1))
+    assert (narrow["decoder_width"], narrow["mix_kernel"]) == (16, 1)
