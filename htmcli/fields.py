@@ -27,6 +27,7 @@ from htmcli.options import (
     SeedOpt,
     StoreOpt,
     at_least,
+    widths,
 )
 from htmcli.session import Session, device
 from stages.core.field_help import field_help
@@ -77,7 +78,11 @@ class ConfigOption:
     def parameter(self) -> inspect.Parameter:
         value_type = get_type_hints(self.config)[self.field]
         flag = self.flag or "--" + self.field.replace("_", "-")
-        check = None if self.low is None else at_least(self.low, flag, strictly=self.strictly)
+        check: Callable[[Any], Any] | None = None
+        if value_type == tuple[int, ...]:
+            value_type, check = str, widths(flag)
+        elif self.low is not None:
+            check = at_least(self.low, flag, strictly=self.strictly)
         names = [self.flag] if self.flag else []
         option = typer.Option(*names, help=field_help(self.config, self.field), callback=check)
         return _keyword(self.field, Annotated[value_type | None, option], None)

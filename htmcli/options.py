@@ -28,6 +28,23 @@ def at_least(low: float, flag: str, *, strictly: bool = False) -> Callable[[N | 
     return check
 
 
+def widths(flag: str) -> Callable[[str | None], tuple[int, ...] | None]:
+    """An option callback reading comma-separated layer widths (`16,32,64`), each at least 1."""
+
+    def parse(value: str | None) -> tuple[int, ...] | None:
+        if value is None:
+            return None
+        try:
+            parsed = tuple(int(part) for part in value.split(","))
+        except ValueError:
+            parsed = ()
+        if not parsed or min(parsed) < 1:
+            raise HtmError(f"{flag} takes widths of at least 1 separated by commas (16,32,64), not {value!r}")
+        return parsed
+
+    return parse
+
+
 StoreOpt = Annotated[
     Path | None,
     typer.Option("--store", help="Artifact store folder [default: $HTM_STORE, else ./htm-store]."),

@@ -75,7 +75,7 @@ def memory_config(common: Common, overrides: Overrides) -> MemoryConfig:
 @with_options(
     STAGE,
     (
-        *config_options(CvaeConfig, epochs=1, batches_per_epoch=1, image_size=8, latent_dim=1),
+        *config_options(CvaeConfig, epochs=1, batches_per_epoch=1, image_size=8, latent_dim=1, channels=None),
         ConfigOption(CvaeConfig, "sigma", 0, strictly=True),
         ConfigOption(CvaeConfig, "foreground_weight", 1),
         ConfigOption(CvaeConfig, "decoder"),
@@ -115,8 +115,13 @@ CPC_OPTIONS = config_options(
 )
 
 
-ENCODER_OPTIONS = (ConfigOption(CpcConfig, "encoder"), ConfigOption(CpcConfig, "keypoints", 1))
-"""The energy model's and the inverse model's choice of encoder (the two configs' fields read alike)."""
+ENCODER_OPTIONS = (
+    ConfigOption(CpcConfig, "encoder"),
+    ConfigOption(CpcConfig, "keypoints", 1),
+    ConfigOption(CpcConfig, "channels"),
+)
+"""The energy model's and the inverse model's choice of encoder and its widths (the two configs' fields
+read alike)."""
 
 
 K_DECAY = ConfigOption(CpcConfig, "k_decay", 0, strictly=True)
@@ -183,7 +188,10 @@ def train_inverse_command(dataset: DatasetRef = None, *, overrides: Overrides, c
 
 @with_options(
     STAGE,
-    (*config_options(ClassifierConfig, epochs=None, batches_per_epoch=None, within=None), *MEMORY_OPTIONS),
+    (
+        *config_options(ClassifierConfig, epochs=None, batches_per_epoch=None, within=None, channels=None),
+        *MEMORY_OPTIONS,
+    ),
 )
 def train_classifier_command(
     dataset: DatasetRef = None, cvae: CvaeRef = None, *, overrides: Overrides, common: Common

@@ -28,7 +28,7 @@ class NetworkConfig:
     image_size: int = 64
     """Side in pixels of the images the networks see (the data is resized to it)."""
     channels: tuple[int, ...] = (32, 64, 128, 256)
-    """Convolution widths, one stride-2 layer each."""
+    """Convolution widths, one stride-2 layer each (on the command line: 32,64,128)."""
     epochs: int = 20
     """Training epochs; a checkpoint is saved after each, so training resumes from the last one."""
     batches_per_epoch: int = 300

@@ -71,6 +71,14 @@ CASES: dict[str, tuple[object, str]] = {
         lambda i: ["train-cvae", "--preset", "tiny", "--decoder", "warp"],
         "unknown --decoder 'warp'; choose one of paint, object",
     ),
+    "widths that are not numbers": (
+        lambda i: ["train-cpc", "--preset", "tiny", "--channels", "16,wide"],
+        "--channels takes widths of at least 1 separated by commas (16,32,64), not '16,wide'",
+    ),
+    "zero width": (
+        lambda i: ["train-inverse", "--preset", "tiny", "--channels", "8,0"],
+        "--channels takes widths of at least 1 separated by commas",
+    ),
     "even mix kernel": (
         lambda i: ["train-cvae", "--preset", "tiny", "--mix-kernel", "2"],
         "--mix-kernel must be odd (1, 3, 5 ...), not 2",

@@ -80,3 +80,20 @@ def test_fields_of_keeps_the_overrides_of_one_config() -> None:
     assert fields_of(CvaeConfig, overrides) == {"epochs": 2}
     assert fields_of(PlanConfig, overrides) == {"prune_slack": 0.5}
     assert fields_of(MemoryConfig, overrides) == {"memory_budget": None}
+
+
+def test_widths_are_read_from_a_comma_separated_list_into_the_config_field() -> None:
+    received: dict[str, Any] = {}
+
+    @with_options((), (ConfigOption(CvaeConfig, "channels"),))
+    def probe(*, overrides: Overrides) -> None:
+        received.update(overrides)
+
+    app = typer.Typer(rich_markup_mode=None)
+    app.command()(probe)
+    app.command("other")(lambda: None)
+    assert CliRunner().invoke(app, ["probe", "--channels", "16,32,64"]).exit_code == 0
+    assert received == {"channels": (16, 32, 64)}
+    assert CvaeConfig(channels=received["channels"]).channels == (16, 32, 64)
+    assert CliRunner().invoke(app, ["probe"]).exit_code == 0
+    assert received == {"channels": None}
