@@ -19,6 +19,7 @@ from stages.core.config import (
 )
 from stages.domains import domain_spec
 from stages.settings.presets import preset_config
+from stages.training.training_run import TrainingRun
 
 C = TypeVar("C")
 MEMORY_OPTIONS = config_options(MemoryConfig, memory_budget=0, rotate_every=1)
@@ -72,6 +73,12 @@ def memory_config(common: Common, overrides: Overrides) -> MemoryConfig:
     return preset_config(MemoryConfig, common.preset, **fields_of(MemoryConfig, overrides))
 
 
+def training_run(session: Session, common: Common, overrides: Overrides) -> TrainingRun:
+    """The store, seed, device, --force and memory budget of a training command."""
+    memory = memory_config(common, overrides)
+    return TrainingRun(session.store, common.seed, common.device(), common.force, memory)
+
+
 @with_options(
     STAGE,
     (
@@ -92,8 +99,7 @@ def train_cvae_command(dataset: DatasetRef = None, *, overrides: Overrides, comm
     check_image_size(config.image_size, config.channels)
     from stages.training.train_cvae import train_cvae
 
-    memory = memory_config(common, overrides)
-    session.emit(train_cvae(session.store, data, config, common.seed, common.device(), common.force, memory))
+    session.emit(train_cvae(training_run(session, common, overrides), data, config))
 
 
 CPC_OPTIONS = config_options(
@@ -151,10 +157,7 @@ def train_cpc_command(
     check_encoder(config)
     from stages.training.train_cpc import train_cpc
 
-    memory = memory_config(common, overrides)
-    session.emit(
-        train_cpc(session.store, data, cvae_info, config, common.seed, common.device(), common.force, memory)
-    )
+    session.emit(train_cpc(training_run(session, common, overrides), data, cvae_info, config))
 
 
 @with_options(
@@ -180,10 +183,7 @@ def train_inverse_command(dataset: DatasetRef = None, *, overrides: Overrides, c
     check_encoder(config)
     from stages.training.train_inverse import train_inverse
 
-    memory = memory_config(common, overrides)
-    session.emit(
-        train_inverse(session.store, data, config, common.seed, common.device(), common.force, memory)
-    )
+    session.emit(train_inverse(training_run(session, common, overrides), data, config))
 
 
 @with_options(
@@ -207,12 +207,7 @@ def train_classifier_command(
     cvae_info = session.resolve(cvae, "cvae", data.domain) if wants_cvae else None
     from stages.training.train_classifier import train_classifier
 
-    memory = memory_config(common, overrides)
-    session.emit(
-        train_classifier(
-            session.store, data, cvae_info, config, common.seed, common.device(), common.force, memory
-        )
-    )
+    session.emit(train_classifier(training_run(session, common, overrides), data, cvae_info, config))
 
 
 @with_options(
@@ -226,5 +221,4 @@ def train_video_command(dataset: DatasetRef = None, *, overrides: Overrides, com
     session, data, config = training_inputs(common, dataset, VideoConfig, overrides, by_domain=False)
     from stages.training.train_video import train_video
 
-    memory = memory_config(common, overrides)
-    session.emit(train_video(session.store, data, config, common.seed, common.device(), common.force, memory))
+    session.emit(train_video(training_run(session, common, overrides), data, config))

@@ -21,6 +21,7 @@ from stages.settings.presets import preset_config
 from stages.training.train_cpc import train_cpc
 from stages.training.train_cvae import train_cvae
 from stages.training.train_inverse import train_inverse
+from stages.training.training_run import TrainingRun
 from tests.helpers import CPU
 from tests.shared import built_once, shared_folder
 
@@ -52,9 +53,13 @@ def tiny_pipeline(tmp_path_factory: pytest.TempPathFactory) -> TinyPipeline:
     with built_once(folder):
         store = Store(root)
         dataset = collect(store, "wall", preset_config(CollectConfig, "tiny"), seed=0).info
-        cvae = train_cvae(store, dataset, preset_config(CvaeConfig, "tiny"), 0, CPU).info
-        connectivity = train_cpc(store, dataset, cvae, preset_config(CpcConfig, "tiny"), 0, CPU).info
-        inverse = train_inverse(store, dataset, preset_config(InverseConfig, "tiny"), 0, CPU).info
+        cvae = train_cvae(TrainingRun(store, 0, CPU), dataset, preset_config(CvaeConfig, "tiny")).info
+        connectivity = train_cpc(
+            TrainingRun(store, 0, CPU), dataset, cvae, preset_config(CpcConfig, "tiny")
+        ).info
+        inverse = train_inverse(
+            TrainingRun(store, 0, CPU), dataset, preset_config(InverseConfig, "tiny")
+        ).info
     return TinyPipeline(root, dataset, cvae, connectivity, inverse)
 
 

@@ -6,14 +6,19 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
-from artifacts.store import ArtifactInfo
+from artifacts.store import ArtifactInfo, Store
 from stages.core.config import NO_BUDGET, ClassifierConfig, MemoryConfig, VideoConfig
 from stages.data.tasks import Task, held_out_tasks
 from stages.methods import Method, get_method
 from stages.orchestration.pipeline import Pipeline
 from stages.settings.presets import preset_config
 from stages.settings.specs import Models
+from stages.training.training_run import TrainingRun
+
+if TYPE_CHECKING:
+    import torch
 
 Inputs = dict[str, ArtifactInfo]
 """The artifacts of a cell's finished stages, by stage name."""
@@ -56,6 +61,10 @@ class Cell:
     @property
     def label(self) -> str:
         return f"{self.domain} seed {self.seed}"
+
+    def training(self, store: Store, device: torch.device, force: bool) -> TrainingRun:
+        """How the cell's training stages run: its seed and memory budget on this store and device."""
+        return TrainingRun(store, self.seed, device, force, self.pipeline.memory)
 
     @cached_property
     def chosen(self) -> list[Method]:

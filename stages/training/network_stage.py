@@ -10,14 +10,14 @@ from typing import Any, Generic, TypeVar
 import numpy as np
 import torch
 
-from artifacts.store import ArtifactInfo, Store
-from stages.core.config import NO_BUDGET, MemoryConfig
+from artifacts.store import ArtifactInfo
 from stages.core.precision import prepare, resolved
 from stages.core.runner import StageOutcome, StageSpec, Work, Writer
 from stages.core.window import Window, plan_window
 from stages.data.datasets import Frames, load_frames
 from stages.training.loop import model_writer, train_stage
 from stages.training.parallel_stage import run_training_stage
+from stages.training.training_run import TrainingRun
 
 Net = TypeVar("Net", bound=torch.nn.Module)
 Step = Callable[[np.random.Generator, float], torch.Tensor]
@@ -40,17 +40,11 @@ class NetworkRecipe(Generic[Net]):
 
 
 def train_network(
-    recipe: NetworkRecipe[Net],
-    store: Store,
-    dataset: ArtifactInfo,
-    config: Any,
-    seed: int,
-    device: torch.device,
-    force: bool = False,
-    memory: MemoryConfig = NO_BUDGET,
+    recipe: NetworkRecipe[Net], run: TrainingRun, dataset: ArtifactInfo, config: Any
 ) -> StageOutcome:
+    seed, device = run.seed, run.device
     config = resolved(config, device.type)
-    window = plan_window(dataset, config.image_size, memory)
+    window = plan_window(dataset, config.image_size, run.memory)
 
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size, window)
@@ -65,4 +59,5 @@ def train_network(
         }
         return model_writer(model, result)
 
-    return run_training_stage(store, recipe.spec(dataset, config, seed, window), compute, device, force=force)
+    spec = recipe.spec(dataset, config, seed, window)
+    return run_training_stage(run.store, spec, compute, device, force=run.force)

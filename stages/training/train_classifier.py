@@ -8,16 +8,16 @@ pairs of frames of the same context from two different trajectories.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
 from torch.nn import functional as F
 
 from artifacts.errors import HtmError
-from artifacts.store import ArtifactInfo, Store
+from artifacts.store import ArtifactInfo
 from stages.core import progress
-from stages.core.config import NO_BUDGET, ClassifierConfig, MemoryConfig
+from stages.core.config import ClassifierConfig
 from stages.core.runner import StageOutcome, StageSpec
 from stages.core.window import Window
 from stages.data.datasets import Frames, float_images
@@ -27,6 +27,7 @@ from stages.settings.specs import classifier_spec
 from stages.training import distributed
 from stages.training.classifier_flat import RETRY_SEED_OFFSET, flat_problem
 from stages.training.network_stage import NetworkRecipe, train_network
+from stages.training.training_run import TrainingRun
 
 
 @dataclass(frozen=True)
@@ -128,19 +129,13 @@ def classifier_recipe(cvae_info: ArtifactInfo | None) -> NetworkRecipe[Connectiv
 
 
 def train_classifier(
-    store: Store,
-    dataset: ArtifactInfo,
-    cvae_info: ArtifactInfo | None,
-    config: ClassifierConfig,
-    seed: int,
-    device: torch.device,
-    force: bool = False,
-    memory: MemoryConfig = NO_BUDGET,
+    run: TrainingRun, dataset: ArtifactInfo, cvae_info: ArtifactInfo | None, config: ClassifierConfig
 ) -> StageOutcome:
-    """The classifier of `seed`; where that one is flat (`flat_problem`), the one of seed
+    """The classifier of the run's seed; where that one is flat (`flat_problem`), the one of seed
     seed + RETRY_SEED_OFFSET, trained once more."""
     recipe = classifier_recipe(cvae_info)
-    outcome = train_network(recipe, store, dataset, config, seed, device, force, memory)
+    seed = run.seed
+    outcome = train_network(recipe, run, dataset, config)
     problem = flat_problem(config, outcome.info.summary)
     if problem is None:
         return outcome
@@ -151,7 +146,7 @@ def train_classifier(
         )
     else:
         progress.warn(f"{problem}; training it again with seed {retry_seed}")
-    outcome = train_network(recipe, store, dataset, config, retry_seed, device, force, memory)
+    outcome = train_network(recipe, replace(run, seed=retry_seed), dataset, config)
     problem = flat_problem(config, outcome.info.summary)
     if problem is not None:
         progress.warn(f"{problem}; train it longer (--epochs) or with another --seed")

@@ -5,8 +5,8 @@ from __future__ import annotations
 import torch
 
 from artifacts.errors import HtmError
-from artifacts.store import ArtifactInfo, Store
-from stages.core.config import NO_BUDGET, CpcConfig, MemoryConfig, encoder_channels
+from artifacts.store import ArtifactInfo
+from stages.core.config import CpcConfig, encoder_channels
 from stages.core.precision import autocast, prepare, resolved
 from stages.core.runner import StageOutcome, Work, Writer
 from stages.core.window import plan_window
@@ -23,23 +23,18 @@ from stages.training.cpc_losses import cpc_step
 from stages.training.cpc_sensitivity import sensitivity
 from stages.training.loop import model_writer, train_stage
 from stages.training.parallel_stage import run_training_stage
+from stages.training.training_run import TrainingRun
 
 
 def train_cpc(
-    store: Store,
-    dataset: ArtifactInfo,
-    cvae_info: ArtifactInfo | None,
-    config: CpcConfig,
-    seed: int,
-    device: torch.device,
-    force: bool = False,
-    memory: MemoryConfig = NO_BUDGET,
+    run: TrainingRun, dataset: ArtifactInfo, cvae_info: ArtifactInfo | None, config: CpcConfig
 ) -> StageOutcome:
+    seed, device = run.seed, run.device
     config = resolved(config, device.type)
     alter = domain_alteration(dataset.domain, config)
     strata = domain_strata(dataset, config)
     check_steps_ahead(dataset, config)
-    window = plan_window(dataset, config.image_size, memory)
+    window = plan_window(dataset, config.image_size, run.memory)
     spec = cpc_spec(dataset, cvae_info, config, seed, window)
 
     def compute(work: Work) -> Writer:
@@ -88,4 +83,4 @@ def train_cpc(
 
         return model_writer(model, result)
 
-    return run_training_stage(store, spec, compute, device, force=force)
+    return run_training_stage(run.store, spec, compute, device, force=run.force)

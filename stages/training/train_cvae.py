@@ -8,9 +8,9 @@ import numpy as np
 import torch
 
 from artifacts.errors import HtmError
-from artifacts.store import ArtifactInfo, Store
+from artifacts.store import ArtifactInfo
 from stages.core import progress
-from stages.core.config import CONDITIONS, NO_BUDGET, CvaeConfig, MemoryConfig
+from stages.core.config import CONDITIONS, CvaeConfig
 from stages.core.precision import resolved
 from stages.core.runner import StageOutcome
 from stages.data.datasets import Frames, float_images
@@ -22,6 +22,7 @@ from stages.settings.specs import cvae_spec
 from stages.training import distributed
 from stages.training.cvae_collapse import collapse_problem, float32_retry, judged_problem
 from stages.training.network_stage import NetworkRecipe, train_network
+from stages.training.training_run import TrainingRun
 
 
 def condition_images(
@@ -93,15 +94,7 @@ def new_cvae(config: CvaeConfig, frames: Frames, device: torch.device) -> CVAE:
 CVAE_RECIPE = NetworkRecipe("train-cvae", cvae_spec, new_cvae, cvae_step, held_out_metrics)
 
 
-def train_cvae(
-    store: Store,
-    dataset: ArtifactInfo,
-    config: CvaeConfig,
-    seed: int,
-    device: torch.device,
-    force: bool = False,
-    memory: MemoryConfig = NO_BUDGET,
-) -> StageOutcome:
+def train_cvae(run: TrainingRun, dataset: ArtifactInfo, config: CvaeConfig) -> StageOutcome:
     if config.decoder not in DECODERS:
         raise HtmError(f"unknown --decoder {config.decoder!r}; choose one of {', '.join(DECODERS)}")
     if config.condition not in CONDITIONS:
@@ -112,12 +105,12 @@ def train_cvae(
         raise HtmError("--decoder-width and --mix-kernel shape the paint decoder; pass --decoder paint")
     if config.condition == "first-frame" and config.decoder != "paint":
         raise HtmError("--condition first-frame needs --decoder paint; pass --decoder paint")
-    config = resolved(config, device.type)
-    outcome = train_network(CVAE_RECIPE, store, dataset, config, seed, device, force, memory)
+    config = resolved(config, run.device.type)
+    outcome = train_network(CVAE_RECIPE, run, dataset, config)
     retry = float32_retry(config, outcome.info.summary)
     if retry is not None:
         progress.warn(str(collapse_problem(outcome.info.summary, "training it again in float32")))
-        outcome = train_network(CVAE_RECIPE, store, dataset, retry, seed, device, force, memory)
+        outcome = train_network(CVAE_RECIPE, run, dataset, retry)
     problem = judged_problem(config, outcome.info.summary)
     if problem is not None:
         progress.warn(problem)

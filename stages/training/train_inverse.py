@@ -91,4 +91,4 @@ INVERSE = NetworkRecipe("train-inverse", inverse_spec, new_inverse_model, invers
 
 
 train_inverse = partial(train_network, INVERSE)
-"""`train_inverse(store, dataset, config, seed, device, force=False, memory=NO_BUDGET)`."""
+"""`train_inverse(run, dataset, config)`."""

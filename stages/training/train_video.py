@@ -78,4 +78,4 @@ VIDEO = NetworkRecipe("train-video", video_spec, new_video_model, video_step, he
 
 
 train_video = partial(train_network, VIDEO)
-"""`train_video(store, dataset, config, seed, device, force=False, memory=NO_BUDGET)`."""
+"""`train_video(run, dataset, config)`."""

@@ -24,8 +24,8 @@ def spec(cell: Cell, inputs: Inputs) -> StageSpec:
 def run(cell: Cell, store: Store, inputs: Inputs, device: torch.device, force: bool) -> StageOutcome:
     from stages.training.train_classifier import train_classifier
 
-    cvae, memory = inputs.get("train-cvae"), cell.pipeline.memory
-    return train_classifier(store, inputs["collect"], cvae, cell.classifier, cell.seed, device, force, memory)
+    cvae = inputs.get("train-cvae")
+    return train_classifier(cell.training(store, device, force), inputs["collect"], cvae, cell.classifier)
 
 
 ENTRY = StageEntry(

@@ -24,7 +24,7 @@ def run(cell: Cell, store: Store, inputs: Inputs, device: torch.device, force: b
 
     p = cell.pipeline
     cvae = inputs.get("train-cvae")
-    return train_cpc(store, inputs["collect"], cvae, p.cpc, cell.seed, device, force, p.memory)
+    return train_cpc(cell.training(store, device, force), inputs["collect"], cvae, p.cpc)
 
 
 ENTRY = StageEntry("train-cpc", needs=lambda cell: ("collect", *cell.cvae_stage), spec=spec, run=run)

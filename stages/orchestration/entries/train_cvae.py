@@ -24,7 +24,7 @@ def run(cell: Cell, store: Store, inputs: Inputs, device: torch.device, force: b
     from stages.training.train_cvae import train_cvae
 
     p = cell.pipeline
-    return train_cvae(store, inputs["collect"], p.cvae, cell.seed, device, force, p.memory)
+    return train_cvae(cell.training(store, device, force), inputs["collect"], p.cvae)
 
 
 def standing(cell: Cell, store: Store, inputs: Inputs) -> ArtifactInfo | None:

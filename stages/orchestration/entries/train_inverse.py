@@ -23,7 +23,7 @@ def run(cell: Cell, store: Store, inputs: Inputs, device: torch.device, force: b
     from stages.training.train_inverse import train_inverse
 
     p = cell.pipeline
-    return train_inverse(store, inputs["collect"], p.inverse, cell.seed, device, force, p.memory)
+    return train_inverse(cell.training(store, device, force), inputs["collect"], p.inverse)
 
 
 ENTRY = StageEntry("train-inverse", needs=lambda cell: ("collect",), spec=spec, run=run)

@@ -22,8 +22,7 @@ def spec(cell: Cell, inputs: Inputs) -> StageSpec:
 def run(cell: Cell, store: Store, inputs: Inputs, device: torch.device, force: bool) -> StageOutcome:
     from stages.training.train_video import train_video
 
-    memory = cell.pipeline.memory
-    return train_video(store, inputs["collect"], cell.video, cell.seed, device, force, memory)
+    return train_video(cell.training(store, device, force), inputs["collect"], cell.video)
 
 
 ENTRY = StageEntry(

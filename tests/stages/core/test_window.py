@@ -18,6 +18,7 @@ from stages.settings.presets import preset_config
 from stages.training.loop import train
 from stages.training.train_cpc import train_cpc
 from stages.training.train_inverse import inverse_step, train_inverse
+from stages.training.training_run import TrainingRun
 from tests.helpers import CPU, htm_in_process
 
 CONTEXT_GIB = 6 * 11 * 3 * 32 * 32 / 2**30
@@ -27,7 +28,7 @@ CONTEXT_GIB = 6 * 11 * 3 * 32 * 32 / 2**30
 def test_a_budget_the_dataset_fits_trains_under_the_same_key(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store")
     config, memory = preset_config(InverseConfig, "tiny"), MemoryConfig(memory_budget=1.0)
-    outcome = train_inverse(store, tiny_pipeline.dataset, config, 0, CPU, memory=memory)
+    outcome = train_inverse(TrainingRun(store, 0, CPU, memory=memory), tiny_pipeline.dataset, config)
     assert outcome.cached and outcome.info.id == tiny_pipeline.inverse.id
 
 
@@ -35,7 +36,9 @@ def test_training_on_a_window_of_contexts_runs_under_its_own_key(tiny_pipeline, 
     store = tiny_pipeline.copy_store(tmp_path / "store")
     memory = MemoryConfig(memory_budget=2.5 * CONTEXT_GIB, rotate_every=5)
     config = preset_config(CpcConfig, "tiny")
-    outcome = train_cpc(store, tiny_pipeline.dataset, tiny_pipeline.cvae, config, 0, CPU, memory=memory)
+    outcome = train_cpc(
+        TrainingRun(store, 0, CPU, memory=memory), tiny_pipeline.dataset, tiny_pipeline.cvae, config
+    )
     assert not outcome.cached
     assert outcome.info.params["window"] == {"contexts": 2, "rotate_every": 5}
     assert outcome.info.key != tiny_pipeline.connectivity.key
@@ -44,7 +47,7 @@ def test_training_on_a_window_of_contexts_runs_under_its_own_key(tiny_pipeline, 
         weights = f["model/W"][()]
     assert len(losses) == config.epochs and np.isfinite(losses).all() and np.isfinite(weights).all()
     dataset, cvae = tiny_pipeline.dataset, tiny_pipeline.cvae
-    again = train_cpc(store, dataset, cvae, config, 0, CPU, memory=memory, force=True)
+    again = train_cpc(TrainingRun(store, 0, CPU, True, memory), dataset, cvae, config)
     assert not again.cached and {"accuracy", "plausible_samples"} <= set(again.info.summary)
     assert again.info.summary == outcome.info.summary, "the same seed and window train the same model"
     with h5py.File(again.info.path, "r") as f:

@@ -18,6 +18,7 @@ from stages.interchange.import_stage import import_dataset
 from stages.settings.presets import preset_config
 from stages.settings.specs import Models, PlanningSettings
 from stages.training.train_cpc import train_cpc
+from stages.training.training_run import TrainingRun
 from tests.helpers import CPU
 from tests.stages.interchange.recordings import dot_episodes, write_ogbench
 
@@ -39,7 +40,9 @@ def test_plans_between_held_out_frames_are_judged_edge_by_edge(store: Store, tmp
     lengths = (12, 11, 12, 13, 12, 12)
     source = write_ogbench(dot_episodes(lengths), tmp_path / "og")
     dataset = import_dataset(store, "ogbench", source, ImportConfig(held_out=2)).info
-    model = train_cpc(store, dataset, None, preset_config(CpcConfig, "tiny", "imported"), 0, CPU).info
+    model = train_cpc(
+        TrainingRun(store, 0, CPU), dataset, None, preset_config(CpcConfig, "tiny", "imported")
+    ).info
     outcome = evaluate_offline(
         store, Models(None, model, None, dataset), settings(), OfflineConfig(6, 8), CPU
     )

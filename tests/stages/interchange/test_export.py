@@ -18,6 +18,7 @@ from stages.interchange.export import export_dataset
 from stages.interchange.import_stage import import_dataset
 from stages.settings.presets import preset_config
 from stages.training.train_inverse import train_inverse
+from stages.training.training_run import TrainingRun
 from tests.helpers import CPU
 
 ARRAYS = ("observations", "actions", "states", "contexts/images", "contexts/params")
@@ -43,7 +44,7 @@ def test_a_reimported_dataset_trains_the_same_network(tiny_pipeline, store: Stor
     export_dataset(tiny_pipeline.dataset, "ogbench", tmp_path / "out")
     again = import_dataset(store, "ogbench", tmp_path / "out", ImportConfig()).info
     config = preset_config(InverseConfig, "tiny", "wall")
-    retrained = train_inverse(store, again, config, 0, CPU).info
+    retrained = train_inverse(TrainingRun(store, 0, CPU), again, config).info
     with h5py.File(tiny_pipeline.inverse.path, "r") as a, h5py.File(retrained.path, "r") as b:
         _, weights = read_module(a["model"])
         _, again_weights = read_module(b["model"])

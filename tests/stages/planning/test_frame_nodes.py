@@ -14,6 +14,7 @@ from stages.data.images import resize
 from stages.planning.frame_nodes import frame_nodes
 from stages.settings.presets import preset_config
 from stages.training.train_cpc import train_cpc
+from stages.training.training_run import TrainingRun
 from tests.helpers import CPU
 
 
@@ -51,10 +52,10 @@ def test_energy_model_trains_without_cvae_only_on_real_frames(arm_store: tuple[S
     store, dataset = arm_store
     config = preset_config(CpcConfig, "tiny", "arm", epochs=1, batches_per_epoch=2)
     assert config.hallucinated_negatives == 0 and config.plausibility_weight == 0.0
-    outcome = train_cpc(store, dataset, None, config, 0, CPU)
+    outcome = train_cpc(TrainingRun(store, 0, CPU), dataset, None, config)
     assert set(outcome.info.inputs) == {"dataset"}
-    again = train_cpc(store, dataset, None, config, 0, CPU, force=True)
+    again = train_cpc(TrainingRun(store, 0, CPU, force=True), dataset, None, config)
     assert not again.cached and "accuracy" in again.info.summary
     assert again.info.summary == outcome.info.summary, "the same seed trains the same model"
     with pytest.raises(HtmError, match="without a CVAE"):
-        train_cpc(store, dataset, None, preset_config(CpcConfig, "tiny"), 0, CPU)
+        train_cpc(TrainingRun(store, 0, CPU), dataset, None, preset_config(CpcConfig, "tiny"))

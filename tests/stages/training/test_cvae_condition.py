@@ -22,6 +22,7 @@ from stages.planning.task_graph import conditioned_on_start, graph_for_task
 from stages.settings.presets import preset_config
 from stages.settings.specs import Models, PlanningSettings
 from stages.training.train_cvae import condition_images, train_cvae
+from stages.training.training_run import TrainingRun
 from tests.helpers import CPU, htm_in_process
 
 FIRST_FRAME = dataclasses.replace(preset_config(CvaeConfig, "tiny"), condition="first-frame", epochs=1)
@@ -45,12 +46,16 @@ def test_the_condition_enters_the_key_only_when_it_is_not_the_context() -> None:
 def test_an_unknown_condition_is_refused(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store")
     with pytest.raises(HtmError, match="--condition"):
-        train_cvae(store, tiny_pipeline.dataset, dataclasses.replace(FIRST_FRAME, condition="goal"), 0, CPU)
+        train_cvae(
+            TrainingRun(store, 0, CPU),
+            tiny_pipeline.dataset,
+            dataclasses.replace(FIRST_FRAME, condition="goal"),
+        )
 
 
 def test_nodes_come_from_the_start_image_and_keep_the_scene(tiny_pipeline, tmp_path: Path) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store")
-    cvae = train_cvae(store, tiny_pipeline.dataset, FIRST_FRAME, 0, CPU).info
+    cvae = train_cvae(TrainingRun(store, 0, CPU), tiny_pipeline.dataset, FIRST_FRAME).info
     assert conditioned_on_start(cvae) and not conditioned_on_start(tiny_pipeline.cvae)
     domain = make_domain("wall")
     context, start, _ = render_task(domain, held_out_task(domain, "test", 0))
@@ -76,7 +81,7 @@ def test_hallucinate_asks_for_the_start_image_exactly_when_the_cvae_needs_it(
     tiny_pipeline, tmp_path: Path
 ) -> None:
     store = tiny_pipeline.copy_store(tmp_path / "store")
-    cvae = train_cvae(store, tiny_pipeline.dataset, FIRST_FRAME, 0, CPU).info
+    cvae = train_cvae(TrainingRun(store, 0, CPU), tiny_pipeline.dataset, FIRST_FRAME).info
     domain = make_domain("wall")
     context, start, _ = render_task(domain, held_out_task(domain, "test", 0))
     domain.close()

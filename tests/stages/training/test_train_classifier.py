@@ -13,6 +13,7 @@ from stages.data.datasets import Frames
 from stages.training import train_classifier as train_classifier_module
 from stages.training.classifier_flat import flat_problem
 from stages.training.train_classifier import classifier_pairs, initial_encoder
+from stages.training.training_run import TrainingRun
 
 
 def frames(contexts: int = 3, trajectories: int = 4, length: int = 10) -> Frames:
@@ -83,13 +84,18 @@ def test_a_flat_classifier_is_trained_once_more_under_another_seed(
     trained: list[int] = []
     warned: list[str] = []
 
-    def train_network(recipe, store, dataset, config, seed, *rest):  # noqa: ANN001, ANN202
-        trained.append(seed)
-        return outcome_with(accuracies[len(trained) - 1], seed)
+    def train_network(recipe, run, dataset, config):  # noqa: ANN001, ANN202
+        trained.append(run.seed)
+        return outcome_with(accuracies[len(trained) - 1], run.seed)
 
     monkeypatch.setattr(train_classifier_module, "train_network", train_network)
     monkeypatch.setattr(train_classifier_module.progress, "warn", warned.append)
-    result = train_classifier_module.train_classifier(None, None, None, QUICK, 1, torch.device("cpu"))  # type: ignore[arg-type]
+    result = train_classifier_module.train_classifier(
+        TrainingRun(None, 1, torch.device("cpu")),
+        None,
+        None,
+        QUICK,  # type: ignore[arg-type]
+    )
     assert trained == seeds and len(warned) == warnings
     assert result.info.id == f"classifier-{seeds[-1]}"
 
@@ -106,9 +112,16 @@ def test_a_cached_flat_classifier_hands_over_to_its_retry_without_a_warning(
     warned: list[str] = []
     logged: list[str] = []
     outcomes = {1: outcome_with(0.543, 1, cached=True), 1001: outcome_with(0.928, 1001, cached=True)}
-    monkeypatch.setattr(train_classifier_module, "train_network", lambda *args: outcomes[args[4]])
+    monkeypatch.setattr(
+        train_classifier_module, "train_network", lambda recipe, run, *rest: outcomes[run.seed]
+    )
     monkeypatch.setattr(train_classifier_module.progress, "warn", warned.append)
     monkeypatch.setattr(train_classifier_module.progress, "log", logged.append)
-    result = train_classifier_module.train_classifier(None, None, None, QUICK, 1, torch.device("cpu"))  # type: ignore[arg-type]
+    result = train_classifier_module.train_classifier(
+        TrainingRun(None, 1, torch.device("cpu")),
+        None,
+        None,
+        QUICK,  # type: ignore[arg-type]
+    )
     assert result.info.id == "classifier-1001" and not warned
     assert logged == ["train-classifier: seed 1's classifier is flat; the one of seed 1001 stands for it"]

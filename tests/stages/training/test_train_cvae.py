@@ -14,6 +14,7 @@ from stages.core.runner import StageOutcome
 from stages.training import train_cvae as module
 from stages.training.cvae_collapse import collapse_problem
 from stages.training.train_cvae import train_cvae
+from stages.training.training_run import TrainingRun
 from tests.helpers import CPU
 
 
@@ -38,12 +39,12 @@ def test_a_collapsed_bfloat16_model_is_trained_again_in_float32(
 ) -> None:
     trained: list[str] = []
 
-    def fake_train(recipe: Any, store: Any, dataset: Any, config: CvaeConfig, *rest: Any) -> StageOutcome:
+    def fake_train(recipe: Any, run: Any, dataset: Any, config: CvaeConfig) -> StageOutcome:
         trained.append(config.precision)
         return outcome(config.precision, bf16_kl if config.precision == "bf16" else 17.9)
 
     monkeypatch.setattr(module, "train_network", fake_train)
-    result = train_cvae(None, None, CvaeConfig(precision="bf16"), 0, CPU)  # type: ignore[arg-type]
+    result = train_cvae(TrainingRun(None, 0, CPU), None, CvaeConfig(precision="bf16"))  # type: ignore[arg-type]
     # CvaeConfig's 20 epochs of 500 updates are long enough to judge
     assert trained == expected
     assert result.info.id == f"cvae-{expected[-1]}"
@@ -52,14 +53,14 @@ def test_a_collapsed_bfloat16_model_is_trained_again_in_float32(
 def test_a_collapsed_float32_model_is_only_warned_about(monkeypatch: pytest.MonkeyPatch) -> None:
     trained: list[str] = []
 
-    def fake_train(recipe: Any, store: Any, dataset: Any, config: CvaeConfig, *rest: Any) -> StageOutcome:
+    def fake_train(recipe: Any, run: Any, dataset: Any, config: CvaeConfig) -> StageOutcome:
         trained.append(config.precision)
         return outcome(config.precision, 0.01)
 
     monkeypatch.setattr(module, "train_network", fake_train)
     warnings: list[str] = []
     monkeypatch.setattr(module.progress, "warn", warnings.append)
-    result = train_cvae(None, None, CvaeConfig(precision="fp32"), 0, CPU)  # type: ignore[arg-type]
+    result = train_cvae(TrainingRun(None, 0, CPU), None, CvaeConfig(precision="fp32"))  # type: ignore[arg-type]
     assert trained == ["fp32"] and result.info.id == "cvae-fp32"
     assert len(warnings) == 1 and "almost nothing" in warnings[0]
 
@@ -75,7 +76,7 @@ def test_the_float32_model_stands_for_a_collapsed_one_in_the_store(
     store = tiny_pipeline.copy_store(tmp_path / "store")
     monkeypatch.setattr(cvae_collapse, "JUDGED_AFTER", 0)  # tiny training too
     config = preset_config(CvaeConfig, "tiny", precision="bf16")
-    trained = train_cvae(store, tiny_pipeline.dataset, config, 0, CPU).info
+    trained = train_cvae(TrainingRun(store, 0, CPU), tiny_pipeline.dataset, config).info
     assert trained.params.get("precision") is None  # float32, the key's default
     assert standing_cvae(store, tiny_pipeline.dataset, config, 0, None) == trained
     monkeypatch.setattr(cvae_collapse, "COLLAPSED_KL", 0.0)  # none does
@@ -90,5 +91,5 @@ def test_tiny_training_is_not_judged(monkeypatch: pytest.MonkeyPatch) -> None:
     warnings: list[str] = []
     monkeypatch.setattr(module.progress, "warn", warnings.append)
     monkeypatch.setattr(module, "train_network", lambda *args: outcome("bf16", 0.04))
-    assert train_cvae(None, None, tiny, 0, CPU).info.id == "cvae-bf16"  # type: ignore[arg-type]
+    assert train_cvae(TrainingRun(None, 0, CPU), None, tiny).info.id == "cvae-bf16"  # type: ignore[arg-type]
     assert warnings == []
