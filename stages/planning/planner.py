@@ -130,8 +130,9 @@ class Planner:
             log_scores, m - 2, m - 1, self.weight, config.prune, config.prune_slack, config.edge_power
         )
         nodes = [int(usable[i]) for i in path.nodes]
-        all_images = np.concatenate([self.graph.images, start[None], goal[None]])
-        return VisualPlan(all_images[nodes], nodes, z[nodes], path.threshold, path.cost)
+        ends = {n: start, n + 1: goal}
+        images = np.stack([ends[i] if i in ends else self.graph.images[i] for i in nodes])
+        return VisualPlan(images, nodes, z[nodes], path.threshold, path.cost)
 
     @torch.no_grad()
     def with_nodes(self, images: np.ndarray) -> tuple[Planner, int]:

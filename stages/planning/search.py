@@ -25,7 +25,8 @@ def edge_weights(log_scores: np.ndarray, weight: str, log_p: np.ndarray | None =
     alone and the search finds the path of fewest edges above it. `log_p`: the scores' normalised log p
     when already computed."""
     if weight == "density":
-        return np.exp(-(normalised_log_scores(log_scores) if log_p is None else log_p))
+        with np.errstate(over="ignore"):  # an edge too weak for a float64 weight is no edge
+            return np.exp(-(normalised_log_scores(log_scores) if log_p is None else log_p))
     if weight == "energy":
         shifted = log_scores - log_scores.max()
         weights = np.exp(-np.clip(shifted, -80, 0))
@@ -50,17 +51,22 @@ def connecting_threshold(log_p: np.ndarray, start: int, goal: int) -> float:
     np.fill_diagonal(edges, -np.inf)
     if start == goal:
         return float(edges[np.isfinite(edges)].max())
+    # A closed node's width is -inf and the update skips it, so the widest open node is a plain argmax.
     width = np.full(n, -np.inf)
     width[start] = np.inf
     open_nodes = np.ones(n, dtype=bool)
+    through = np.empty(n)
     while True:
-        u = int(np.argmax(np.where(open_nodes, width, -np.inf)))
-        if not open_nodes[u] or width[u] == -np.inf:
+        u = int(width.argmax())
+        widest = width[u]
+        if widest == -np.inf:
             return float(edges[np.isfinite(edges)].min())
         if u == goal:
-            return float(width[goal])
+            return float(widest)
         open_nodes[u] = False
-        np.maximum(width, np.minimum(edges[u], width[u]), out=width, where=open_nodes)
+        width[u] = -np.inf
+        np.minimum(edges[u], widest, out=through)
+        np.maximum(width, through, out=width, where=open_nodes)
 
 
 @dataclass(frozen=True)
@@ -83,15 +89,23 @@ def shortest_path(
     """Dijkstra from start to goal over edge weights raised to `power`; `prune` keeps only edges with
     p >= slack x the tightest connecting p."""
     log_p = normalised_log_scores(log_scores)
-    weights = edge_weights(log_scores, weight, log_p)
-    if power != 1.0:
-        weights = weights**power
     threshold = -np.inf
     if prune:
         threshold = connecting_threshold(log_p, start, goal) + np.log(slack)
-    keep = (log_p >= threshold) & np.isfinite(weights)
+    keep = log_p >= threshold
     np.fill_diagonal(keep, False)
-    graph = csr_matrix((weights[keep], np.nonzero(keep)), shape=weights.shape)
+    rows, columns = np.nonzero(keep)
+    if weight == "density":
+        with np.errstate(over="ignore"):
+            weights = np.exp(-log_p[rows, columns])  # only the kept edges' weights
+    else:
+        weights = edge_weights(log_scores, weight, log_p)[rows, columns]
+    if power != 1.0:
+        weights = weights**power
+    finite = np.isfinite(weights)
+    if not finite.all():
+        rows, columns, weights = rows[finite], columns[finite], weights[finite]
+    graph = csr_matrix((weights, columns, row_pointers(rows, len(log_p))), shape=log_p.shape)
     distances, predecessors = dijkstra(graph, directed=True, indices=start, return_predecessors=True)
     if not np.isfinite(distances[goal]):
         return Path([start, goal], float("inf"), float(threshold))
@@ -99,3 +113,10 @@ def shortest_path(
     while nodes[-1] != start:
         nodes.append(int(predecessors[nodes[-1]]))
     return Path(nodes[::-1], float(distances[goal]), float(threshold))
+
+
+def row_pointers(rows: np.ndarray, n: int) -> np.ndarray:
+    """A CSR matrix's row pointers for edges listed row by row (as `np.nonzero` lists them)."""
+    pointers = np.zeros(n + 1, np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=pointers[1:])
+    return pointers

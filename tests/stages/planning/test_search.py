@@ -1,9 +1,15 @@
 import numpy as np
 import pytest
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order
+from scipy.sparse.csgraph import breadth_first_order, dijkstra
 
-from stages.planning.search import connecting_threshold, edge_weights, normalised_log_scores, shortest_path
+from stages.planning.search import (
+    WEIGHTS,
+    connecting_threshold,
+    edge_weights,
+    normalised_log_scores,
+    shortest_path,
+)
 
 
 def chain_scores(n: int, near: float = 5.0, far: float = -5.0) -> np.ndarray:
@@ -127,3 +133,37 @@ def test_a_higher_edge_power_passes_a_waypoint_between_the_ends_of_a_long_edge()
     through = shortest_path(scores, 0, 2, prune=False, power=3.0)
     assert through.nodes == [0, 1, 2]
     assert through.cost == pytest.approx((edge_weights(scores, "density") ** 3)[[0, 1], [1, 2]].sum())
+
+
+def dense_shortest_path(
+    log_scores: np.ndarray, start: int, goal: int, weight: str, prune: bool, power: float
+) -> tuple[list[int], float]:
+    """The path as the earlier search found it: every edge's weight, a dense mask and a COO-built graph."""
+    log_p = normalised_log_scores(log_scores)
+    weights = edge_weights(log_scores, weight, log_p) ** power
+    threshold = connecting_threshold(log_p, start, goal) + np.log(0.5) if prune else -np.inf
+    keep = (log_p >= threshold) & np.isfinite(weights)
+    np.fill_diagonal(keep, False)
+    graph = csr_matrix((weights[keep], np.nonzero(keep)), shape=weights.shape)
+    distances, predecessors = dijkstra(graph, directed=True, indices=start, return_predecessors=True)
+    if not np.isfinite(distances[goal]):
+        return [start, goal], float("inf")
+    nodes = [goal]
+    while nodes[-1] != start:
+        nodes.append(int(predecessors[nodes[-1]]))
+    return nodes[::-1], float(distances[goal])
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_the_search_over_kept_edges_finds_the_dense_searchs_path(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 80))
+    scores = rng.normal(size=(n, n)) * rng.uniform(0.5, 10)
+    if seed % 2:
+        scores[rng.random((n, n)) < 0.5] = -np.inf  # missing edges
+    if seed % 5 == 0:
+        scores[0, 1] = -800.0  # a density weight that overflows to inf
+    start, goal = (int(i) for i in rng.integers(n, size=2))
+    weight, prune, power = WEIGHTS[seed % 3], bool(seed % 4), (1.0, 2.0)[seed % 2]
+    path = shortest_path(scores, start, goal, weight, prune, 0.5, power)
+    assert (path.nodes, path.cost) == dense_shortest_path(scores, start, goal, weight, prune, power)
