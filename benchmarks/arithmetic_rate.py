@@ -5,6 +5,10 @@ square matmul measured in the same run, in float32 and bfloat16. FLOPs are count
 
     python benchmarks/arithmetic_rate.py [--preset quick] [--threads 1] [--precisions fp32 bf16]
         [--batch 64] [--repeats 5] [--matmul-size 1024] [--channels-last] [--compile --rounds 3]
+        [--channels 16,32,64] [--decoder-width 16] [--mix-kernel 1]
+
+`--channels`, `--decoder-width` and `--mix-kernel` give the networks the shape the training commands' options
+of those names give them (the preset's by default).
 
 `--compile` also times every part with each network's parts compiled by `torch.compile` (inductor), in
 rounds that alternate with the eager networks (repeats of one command move by up to 30% on a shared
@@ -38,6 +42,15 @@ SIZE = 32
 
 
 @dataclass(frozen=True)
+class Shape:
+    """The networks' widths where they differ from the preset's (None, or 0 and 3 for the CVAE's own)."""
+
+    channels: tuple[int, ...] | None = None
+    decoder_width: int = 0
+    mix_kernel: int = 3
+
+
+@dataclass(frozen=True)
 class Part:
     name: str
     images: int
@@ -65,13 +78,28 @@ def compile_parts(*models: torch.nn.Module) -> None:
 
 
 def parts(
-    preset: str, precision: str, batch: int, channels_last: bool = False, compiled: bool = False
+    preset: str,
+    precision: str,
+    batch: int,
+    channels_last: bool = False,
+    compiled: bool = False,
+    shape: Shape = Shape(),
 ) -> list[Part]:
     frames = random_frames(preset_config(CollectConfig, preset), SIZE)
-    cvae_cfg, cpc_cfg = preset_config(CvaeConfig, preset), preset_config(CpcConfig, preset)
-    inv_cfg = preset_config(InverseConfig, preset)
+    cvae_cfg = preset_config(
+        CvaeConfig,
+        preset,
+        channels=shape.channels,
+        decoder_width=shape.decoder_width,
+        mix_kernel=shape.mix_kernel,
+    )
+    cpc_cfg = preset_config(CpcConfig, preset, channels=shape.channels)
+    inv_cfg = preset_config(InverseConfig, preset, channels=shape.channels)
     torch.manual_seed(0)
-    cvae = prepare(CVAE(SIZE, cvae_cfg.latent_dim, cvae_cfg.channels), precision)
+    cvae = prepare(
+        CVAE(SIZE, cvae_cfg.latent_dim, cvae_cfg.channels, cvae_cfg.decoder_width, cvae_cfg.mix_kernel),
+        precision,
+    )
     cpc = prepare(Connectivity(SIZE, cpc_cfg.z_dim, cpc_cfg.channels), precision)
     inverse = prepare(InverseModel(SIZE, inv_cfg.channels, 2, 1.0), precision)
     images, context = torch.rand(batch, 3, SIZE, SIZE), torch.rand(1, 3, SIZE, SIZE)
@@ -157,7 +185,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--compile", action="store_true", help="also time the networks under torch.compile")
     parser.add_argument("--rounds", type=int, default=3, help="alternating eager/compiled rounds")
+    parser.add_argument("--channels", help="convolution widths, comma-separated (default: the preset's)")
+    parser.add_argument("--decoder-width", type=int, default=0, help="the CVAE decoder's width (0: its own)")
+    parser.add_argument("--mix-kernel", type=int, default=3, help="the CVAE decoder's full-resolution kernel")
     args = parser.parse_args(argv)
+    channels = None if args.channels is None else tuple(int(c) for c in args.channels.split(","))
+    shape = Shape(channels, args.decoder_width, args.mix_kernel)
     threads = torch.get_num_threads()
     torch.set_num_threads(args.threads)
     try:
@@ -168,11 +201,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{precision}, {args.threads} thread(s): matmul {args.matmul_size}^2 {reference:.1f} GFLOP/s"
             )
             print(f"{'part':22s} {'MFLOP/img':>10s} {'images/s':>10s} {'GFLOP/s':>9s} {'/matmul':>7s}")
-            eager = parts(args.preset, precision, args.batch, args.channels_last)
+            eager = parts(args.preset, precision, args.batch, args.channels_last, shape=shape)
             for part in eager:
                 print(_rate_row(part, reference, args.repeats))
             if args.compile:
-                compiled = parts(args.preset, precision, args.batch, args.channels_last, compiled=True)
+                compiled = parts(args.preset, precision, args.batch, args.channels_last, True, shape)
                 heads = ("compile s", "eager ms", "comp. ms")
                 print(f"{'torch.compile':22s} " + " ".join(f"{h:>9s}" for h in heads) + f" {'speed-up':>7s}")
                 for row in _compile_rows(eager, compiled, args.repeats, args.rounds):

@@ -518,3 +518,20 @@ def test_arm_block_pixels_says_the_workspace_fills_the_frame_and_the_block_grows
     zoom = float(rows[0].split()[-1])
     assert 1.0 < zoom < 1.1
     assert rows[1].split()[0] == "64" and rows[1].endswith("1.00") and rows[2].split()[0] == "96"
+
+
+def test_arithmetic_rate_counts_fewer_flops_for_narrower_networks(capsys) -> None:
+    script("benchmarks", "plan_latency")
+    script("benchmarks", "throughput")
+    arithmetic_rate = script("benchmarks", "arithmetic_rate")
+    common = ["--preset", "tiny", "--precisions", "fp32", "--batch", "4", "--repeats", "1"]
+    common += ["--matmul-size", "64"]
+
+    def mflops(extra: list[str]) -> dict[str, float]:
+        assert arithmetic_rate.main(common + extra) == 0
+        lines = capsys.readouterr().out.splitlines()[2:]
+        return {line.rsplit(maxsplit=4)[0]: float(line.rsplit(maxsplit=4)[1]) for line in lines}
+
+    narrow = mflops(["--channels", "4,8,8", "--decoder-width", "4", "--mix-kernel", "1"])
+    preset = mflops([])
+    assert all(narrow[part] < preset[part] for part in preset)
