@@ -14,8 +14,6 @@ of chance (0.693) after a spike in its third epoch and held 0.543; the same data
 0.928."""
 JUDGED_AFTER = 500
 """Updates before a classifier is judged (the tiny preset's 20 have not left chance)."""
-RETRY_SEED_OFFSET = 1000
-"""A flat classifier of seed s is trained once more with seed s + this."""
 
 
 def flat_problem(config: ClassifierConfig, summary: dict[str, Any]) -> str | None:

@@ -1,5 +1,5 @@
-"""A CVAE whose latent carries almost nothing: how it is recognised, and the float32 model trained instead
-of a collapsed bfloat16 one."""
+"""A CVAE whose latent carries almost nothing: how it is recognised, the float32 model trained instead of a
+collapsed bfloat16 one, and the seed a collapsed float32 one is trained again with."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from artifacts.store import ArtifactInfo, Store
 from stages.core.config import CvaeConfig
 from stages.core.window import Window
 from stages.settings.specs import cvae_spec
+from stages.training.retry_seed import RETRY_SEED_OFFSET
 
 COLLAPSED_KL = 1.0
 """Held-out KL (nats per image, summed over the latent) below which the posterior has collapsed: the
@@ -50,10 +51,18 @@ def float32_retry(config: CvaeConfig, summary: dict[str, Any]) -> CvaeConfig | N
 def standing_cvae(
     store: Store, dataset: ArtifactInfo, config: CvaeConfig, seed: int, window: Window | None
 ) -> ArtifactInfo | None:
-    """The cached CVAE that `train_cvae` returns for a resolved config: its own artifact, or for a collapsed
-    bfloat16 one the float32 retraining's; None while it is still to compute."""
+    """The cached CVAE that `train_cvae` returns for a resolved config: its own artifact; for a collapsed
+    bfloat16 one the float32 retraining's; for a collapsed float32 one the retraining's of seed
+    seed + RETRY_SEED_OFFSET; None while it is still to compute."""
     info = store.find("cvae", cvae_spec(dataset, config, seed, window).key)
-    retry = None if info is None else float32_retry(config, info.summary)
-    if retry is None:
+    if info is None:
+        return None
+    retry = float32_retry(config, info.summary)
+    if retry is not None:
+        config = retry
+        info = store.find("cvae", cvae_spec(dataset, config, seed, window).key)
+        if info is None:
+            return None
+    if judged_problem(config, info.summary) is None:
         return info
-    return store.find("cvae", cvae_spec(dataset, retry, seed, window).key)
+    return store.find("cvae", cvae_spec(dataset, config, seed + RETRY_SEED_OFFSET, window).key)

@@ -25,8 +25,9 @@ from stages.nets.connectivity import Connectivity
 from stages.nets.load import load_cvae
 from stages.settings.specs import classifier_spec
 from stages.training import distributed
-from stages.training.classifier_flat import RETRY_SEED_OFFSET, flat_problem
+from stages.training.classifier_flat import flat_problem
 from stages.training.network_stage import NetworkRecipe, train_network
+from stages.training.retry_seed import RETRY_SEED_OFFSET
 from stages.training.training_run import TrainingRun
 
 

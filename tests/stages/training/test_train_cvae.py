@@ -1,5 +1,5 @@
-"""The CVAE's training names a latent that carries almost nothing, and trains a collapsed bfloat16 model
-again in float32."""
+"""The CVAE's training names a latent that carries almost nothing, trains a collapsed bfloat16 model again
+in float32, and a collapsed float32 one with another seed."""
 
 from __future__ import annotations
 
@@ -50,19 +50,23 @@ def test_a_collapsed_bfloat16_model_is_trained_again_in_float32(
     assert result.info.id == f"cvae-{expected[-1]}"
 
 
-def test_a_collapsed_float32_model_is_only_warned_about(monkeypatch: pytest.MonkeyPatch) -> None:
-    trained: list[str] = []
+@pytest.mark.parametrize("retry_kl", [17.9, 0.02])
+def test_a_collapsed_float32_model_is_trained_again_with_another_seed(
+    monkeypatch: pytest.MonkeyPatch, retry_kl: float
+) -> None:
+    trained: list[tuple[str, int]] = []
 
-    def fake_train(recipe: Any, run: Any, dataset: Any, config: CvaeConfig) -> StageOutcome:
-        trained.append(config.precision)
-        return outcome(config.precision, 0.01)
+    def fake_train(recipe: Any, run: TrainingRun, dataset: Any, config: CvaeConfig) -> StageOutcome:
+        trained.append((config.precision, run.seed))
+        return outcome(f"{config.precision}-{run.seed}", 0.01 if run.seed == 3 else retry_kl)
 
     monkeypatch.setattr(module, "train_network", fake_train)
     warnings: list[str] = []
     monkeypatch.setattr(module.progress, "warn", warnings.append)
-    result = train_cvae(TrainingRun(None, 0, CPU), None, CvaeConfig(precision="fp32"))  # type: ignore[arg-type]
-    assert trained == ["fp32"] and result.info.id == "cvae-fp32"
-    assert len(warnings) == 1 and "almost nothing" in warnings[0]
+    result = train_cvae(TrainingRun(None, 3, CPU), None, CvaeConfig(precision="fp32"))  # type: ignore[arg-type]
+    assert trained == [("fp32", 3), ("fp32", 1003)] and result.info.id == "cvae-fp32-1003"
+    assert "almost nothing" in warnings[0] and "seed 1003" in warnings[0]
+    assert len(warnings) == (1 if retry_kl > 1 else 2)  # a second collapse is named, and stands
 
 
 def test_the_float32_model_stands_for_a_collapsed_one_in_the_store(
@@ -78,6 +82,7 @@ def test_the_float32_model_stands_for_a_collapsed_one_in_the_store(
     config = preset_config(CvaeConfig, "tiny", precision="bf16")
     trained = train_cvae(TrainingRun(store, 0, CPU), tiny_pipeline.dataset, config).info
     assert trained.params.get("precision") is None  # float32, the key's default
+    assert trained.params["seed"] == 1000  # the float32 model collapsed too, and was trained with seed 1000
     assert standing_cvae(store, tiny_pipeline.dataset, config, 0, None) == trained
     monkeypatch.setattr(cvae_collapse, "COLLAPSED_KL", 0.0)  # none does
     standing = standing_cvae(store, tiny_pipeline.dataset, config, 0, None)
