@@ -10,31 +10,33 @@ from artifacts.store import ArtifactInfo, Store
 from stages.core.config import CvaeConfig
 from stages.core.window import Window
 from stages.settings.specs import cvae_spec
-from stages.training.retry_seed import RETRY_SEED_OFFSET
+from stages.training.retry_seed import RETRY_SEED_OFFSET, TRY_INSTEAD
 
 COLLAPSED_KL = 1.0
 """Held-out KL (nats per image, summed over the latent) below which the posterior has collapsed: the
 quick presets' healthy models hold 6.5 to 18.7. One collapsed in bfloat16 (0.038: block-wall's seed 1 on an
 AMD EPYC with AVX-512 BF16) and held 17.9 when trained in float32, so a collapsed bfloat16 model is trained
 again in float32."""
-TRY_INSTEAD = "train it longer (--epochs) or with another --seed"
 JUDGED_AFTER = 500
 """Updates before a CVAE's latent is judged: the tiny presets' 40 leave every model's KL near 0.04."""
 
 
-def collapse_problem(summary: dict[str, Any], advice: str = TRY_INSTEAD) -> str | None:
+def collapse_problem(summary: dict[str, Any], advice: str | None = TRY_INSTEAD) -> str | None:
     """Why a trained CVAE's samples will all look alike (its latent carries almost nothing) and what to do
-    (`advice`), else None."""
+    (`advice`; None: the why alone), else None."""
     kl = summary.get("kl")
     if kl is None or kl >= COLLAPSED_KL:
         return None
-    return (
+    why = (
         f"the CVAE's latent carries almost nothing (held-out KL {kl:g} nats, below {COLLAPSED_KL:g}): "
-        f"its hallucinations would all look alike and plans fail; {advice}"
+        "its hallucinations would all look alike and plans fail"
     )
+    return why if advice is None else f"{why}; {advice}"
 
 
-def judged_problem(config: CvaeConfig, summary: dict[str, Any], advice: str = TRY_INSTEAD) -> str | None:
+def judged_problem(
+    config: CvaeConfig, summary: dict[str, Any], advice: str | None = TRY_INSTEAD
+) -> str | None:
     """`collapse_problem` for a model trained long enough to judge (`JUDGED_AFTER` updates), else None."""
     if config.epochs * config.batches_per_epoch < JUDGED_AFTER:
         return None

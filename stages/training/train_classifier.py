@@ -8,7 +8,7 @@ pairs of frames of the same context from two different trajectories.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -16,7 +16,6 @@ from torch.nn import functional as F
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo
-from stages.core import progress
 from stages.core.config import ClassifierConfig
 from stages.core.runner import StageOutcome, StageSpec
 from stages.core.window import Window
@@ -27,7 +26,7 @@ from stages.settings.specs import classifier_spec
 from stages.training import distributed
 from stages.training.classifier_flat import flat_problem
 from stages.training.network_stage import NetworkRecipe, train_network
-from stages.training.retry_seed import RETRY_SEED_OFFSET
+from stages.training.retry_seed import with_another_seed_if_failed
 from stages.training.training_run import TrainingRun
 
 
@@ -135,20 +134,10 @@ def train_classifier(
     """The classifier of the run's seed; where that one is flat (`flat_problem`), the one of seed
     seed + RETRY_SEED_OFFSET, trained once more."""
     recipe = classifier_recipe(cvae_info)
-    seed = run.seed
-    outcome = train_network(recipe, run, dataset, config)
-    problem = flat_problem(config, outcome.info.summary)
-    if problem is None:
-        return outcome
-    retry_seed = seed + RETRY_SEED_OFFSET
-    if outcome.cached:
-        progress.log(
-            f"train-classifier: seed {seed}'s classifier is flat; the one of seed {retry_seed} stands for it"
-        )
-    else:
-        progress.warn(f"{problem}; training it again with seed {retry_seed}")
-    outcome = train_network(recipe, replace(run, seed=retry_seed), dataset, config)
-    problem = flat_problem(config, outcome.info.summary)
-    if problem is not None:
-        progress.warn(f"{problem}; train it longer (--epochs) or with another --seed")
-    return outcome
+    return with_another_seed_if_failed(
+        train_network(recipe, run, dataset, config),
+        run,
+        lambda summary: flat_problem(config, summary),
+        lambda retry: train_network(recipe, retry, dataset, config),
+        f"train-classifier: seed {run.seed}'s classifier is flat",
+    )

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
 
 import numpy as np
 import torch
@@ -23,7 +22,7 @@ from stages.settings.specs import cvae_spec
 from stages.training import distributed
 from stages.training.cvae_collapse import collapse_problem, float32_retry, judged_problem
 from stages.training.network_stage import NetworkRecipe, train_network
-from stages.training.retry_seed import RETRY_SEED_OFFSET
+from stages.training.retry_seed import with_another_seed_if_failed
 from stages.training.training_run import TrainingRun
 
 
@@ -114,23 +113,10 @@ def train_cvae(run: TrainingRun, dataset: ArtifactInfo, config: CvaeConfig) -> S
         progress.warn(str(collapse_problem(outcome.info.summary, "training it again in float32")))
         config = retry
         outcome = train_network(CVAE_RECIPE, run, dataset, config)
-    return another_seed_if_collapsed(run, dataset, config, outcome)
-
-
-def another_seed_if_collapsed(
-    run: TrainingRun, dataset: ArtifactInfo, config: CvaeConfig, outcome: StageOutcome
-) -> StageOutcome:
-    """`outcome`, or where its float32 CVAE collapsed, the one of seed seed + RETRY_SEED_OFFSET."""
-    if judged_problem(config, outcome.info.summary) is None:
-        return outcome
-    seed, retry_seed = run.seed, run.seed + RETRY_SEED_OFFSET
-    if outcome.cached:
-        progress.log(f"train-cvae: seed {seed}'s CVAE collapsed; the one of seed {retry_seed} stands for it")
-    else:
-        advice = f"training it again with seed {retry_seed}"
-        progress.warn(str(collapse_problem(outcome.info.summary, advice)))
-    outcome = train_network(CVAE_RECIPE, replace(run, seed=retry_seed), dataset, config)
-    problem = judged_problem(config, outcome.info.summary)
-    if problem is not None:
-        progress.warn(problem)
-    return outcome
+    return with_another_seed_if_failed(
+        outcome,
+        run,
+        lambda summary: judged_problem(config, summary, advice=None),
+        lambda retry: train_network(CVAE_RECIPE, retry, dataset, config),
+        f"train-cvae: seed {run.seed}'s CVAE collapsed",
+    )

@@ -7,6 +7,7 @@ import torch
 
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo
+from stages.core import progress
 from stages.core.config import ClassifierConfig
 from stages.core.runner import StageOutcome
 from stages.data.datasets import Frames
@@ -89,7 +90,7 @@ def test_a_flat_classifier_is_trained_once_more_under_another_seed(
         return outcome_with(accuracies[len(trained) - 1], run.seed)
 
     monkeypatch.setattr(train_classifier_module, "train_network", train_network)
-    monkeypatch.setattr(train_classifier_module.progress, "warn", warned.append)
+    monkeypatch.setattr(progress, "warn", warned.append)
     result = train_classifier_module.train_classifier(
         TrainingRun(None, 1, torch.device("cpu")),
         None,
@@ -115,8 +116,8 @@ def test_a_cached_flat_classifier_hands_over_to_its_retry_without_a_warning(
     monkeypatch.setattr(
         train_classifier_module, "train_network", lambda recipe, run, *rest: outcomes[run.seed]
     )
-    monkeypatch.setattr(train_classifier_module.progress, "warn", warned.append)
-    monkeypatch.setattr(train_classifier_module.progress, "log", logged.append)
+    monkeypatch.setattr(progress, "warn", warned.append)
+    monkeypatch.setattr(progress, "log", logged.append)
     result = train_classifier_module.train_classifier(
         TrainingRun(None, 1, torch.device("cpu")),
         None,
