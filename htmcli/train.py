@@ -114,6 +114,7 @@ CPC_OPTIONS = config_options(
     negatives=0,
     altered_negatives=0,
     balanced_anchors=None,
+    positives_within_stratum=None,
     hallucinated_negatives=0,
     init_from_cvae=None,
     plausibility_weight=None,

@@ -115,6 +115,10 @@ class CpcConfig(EncoderConfig):
     """Extra negatives per anchor: its positive as the domain alters it (insertion: the shape turned in
     place by a quarter or half turn; arm: the block moved), which only a model that sees the alteration
     tells apart (0: none)."""
+    positives_within_stratum: bool = keyless(False)
+    """Never draw a positive past the first frame of another kind than its anchor's (arm: a free block's
+    positives end at its grasp), so that an edge from a frame of one kind ends where the kind changes, as
+    the domain's check judges a plan's edges."""
     balanced_anchors: bool = keyless(False)
     """Draw anchors equally from each kind of frame the domain tells apart (arm: block held, block lying
     free) instead of uniformly over frames, so that a rare kind is trained on as often as a common one."""

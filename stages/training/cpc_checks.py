@@ -10,6 +10,7 @@ from stages.core.config import CpcConfig
 from stages.domains import domain_spec
 from stages.training.anchors import Strata
 from stages.training.cpc_losses import Alter
+from stages.training.stratum_horizon import StratumHorizon, stratum_horizon
 
 
 def check_without_cvae(config: CpcConfig) -> None:
@@ -41,6 +42,19 @@ def domain_strata(dataset: ArtifactInfo, config: CpcConfig) -> Strata | None:
             f"the {dataset.domain} domain has no kinds of frame to balance; leave out --balanced-anchors"
         )
     return strata
+
+
+def domain_horizon(dataset: ArtifactInfo, config: CpcConfig) -> StratumHorizon | None:
+    """How far each frame's positives may lie when the config keeps them within the anchor's stratum (None
+    when it does not)."""
+    if not config.positives_within_stratum:
+        return None
+    strata = domain_spec(dataset.domain).anchor_strata
+    if strata is None:
+        raise HtmError(
+            f"the {dataset.domain} domain has no kinds of frame; leave out --positives-within-stratum"
+        )
+    return stratum_horizon(dataset.path, strata)
 
 
 def check_steps_ahead(dataset: ArtifactInfo, config: CpcConfig) -> None:

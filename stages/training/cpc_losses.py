@@ -15,6 +15,7 @@ from stages.nets.connectivity import Connectivity
 from stages.training import distributed
 from stages.training.anchors import BalancedAnchors
 from stages.training.cpc_banks import Banks
+from stages.training.stratum_horizon import StratumHorizon
 
 
 def group_rows(groups: np.ndarray, per_group: int) -> np.ndarray:
@@ -43,6 +44,7 @@ def contrastive_logits(
     alter: Alter | None = None,
     anchors: BalancedAnchors | None = None,
     groups: slice = slice(None),
+    horizon: StratumHorizon | None = None,
 ) -> torch.Tensor:
     """(G, P, P + M + A + H) logits for the G contexts c: each anchor against its positive, the other
     anchors' positives, extra frames of its context, the positives as `alter` changes them and
@@ -57,6 +59,8 @@ def contrastive_logits(
         _, j, t, k = frames.sample_index(rng, G * P, config.max_k, config.min_k, config.k_decay)
     else:
         j, t, k = anchors.sample(rng, cc, config.max_k, config.min_k, config.k_decay)
+    if horizon is not None:
+        k = horizon.limit(rng, (cc, j, t), k, (config.min_k, config.max_k), config.k_decay)
     _, jn, tn, _ = frames.sample_index(rng, G * M, 1)
     positives = frames.observations[cc, j, t + k]
     parts = [frames.observations[cc, j, t], positives, frames.observations[np.repeat(c, M), jn, tn]]
@@ -113,14 +117,18 @@ def cpc_step(
     device: torch.device,
     alter: Alter | None = None,
     anchors: BalancedAnchors | None = None,
+    horizon: StratumHorizon | None = None,
 ) -> Callable[[np.random.Generator, float], torch.Tensor]:
     """InfoNCE with `negatives` (CVAE samples, or None) and frames as `alter` changes them, plus the
-    plausibility loss when banks are given; anchors drawn by `anchors` when given."""
+    plausibility loss when banks are given; anchors drawn by `anchors` when given, their positives kept
+    within `horizon` when given."""
 
     def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         c = frames.choose_contexts(rng, config.contexts_per_batch)
         mine = distributed.share(len(c), "--contexts-per-batch")
-        logits = contrastive_logits(model, frames, negatives, config, rng, device, c, alter, anchors, mine)
+        logits = contrastive_logits(
+            model, frames, negatives, config, rng, device, c, alter, anchors, mine, horizon
+        )
         G, P, _ = logits.shape
         labels = torch.arange(P, device=device).repeat(G)
         loss = F.cross_entropy(logits.reshape(G * P, -1), labels)

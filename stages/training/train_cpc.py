@@ -17,7 +17,13 @@ from stages.nets.load import load_cvae
 from stages.settings.specs import cpc_spec
 from stages.training.anchors import balanced_anchors
 from stages.training.cpc_banks import make_banks
-from stages.training.cpc_checks import check_steps_ahead, check_without_cvae, domain_alteration, domain_strata
+from stages.training.cpc_checks import (
+    check_steps_ahead,
+    check_without_cvae,
+    domain_alteration,
+    domain_horizon,
+    domain_strata,
+)
 from stages.training.cpc_eval import held_out_accuracy, set_plausibility_floor
 from stages.training.cpc_losses import cpc_step
 from stages.training.cpc_sensitivity import sensitivity
@@ -33,6 +39,7 @@ def train_cpc(
     config = resolved(config, device.type)
     alter = domain_alteration(dataset.domain, config)
     strata = domain_strata(dataset, config)
+    horizon = domain_horizon(dataset, config)
     check_steps_ahead(dataset, config)
     window = plan_window(dataset, config.image_size, run.memory)
     spec = cpc_spec(dataset, cvae_info, config, seed, window)
@@ -66,7 +73,7 @@ def train_cpc(
                 banks = make_banks(cvae, frames, config, seed, device)
         negatives = banks.samples if banks is not None and config.hallucinated_negatives else None
         plausibility_banks = banks if config.plausibility_weight > 0 else None
-        step = cpc_step(model, frames, negatives, plausibility_banks, config, device, alter, anchors)
+        step = cpc_step(model, frames, negatives, plausibility_banks, config, device, alter, anchors, horizon)
         result = train_stage(model, step, config, seed, work, "train-cpc", frames.at_update)
         work.summary = {
             "accuracy": round(held_out_accuracy(model, frames, negatives, config, device), 4),
