@@ -32,16 +32,17 @@ def domain_alteration(domain: str, config: CpcConfig) -> Alter | None:
     return alter
 
 
-def domain_strata(dataset: ArtifactInfo, config: CpcConfig) -> Strata | None:
-    """The domain's strata of frames when the config asks for balanced anchors (None when it does not)."""
-    if not config.balanced_anchors:
-        return None
+def _kinds_of_frame(dataset: ArtifactInfo, option: str) -> Strata:
+    """The domain's strata of frames, which ``option`` needs."""
     strata = domain_spec(dataset.domain).anchor_strata
     if strata is None:
-        raise HtmError(
-            f"the {dataset.domain} domain has no kinds of frame to balance; leave out --balanced-anchors"
-        )
+        raise HtmError(f"the {dataset.domain} domain has no kinds of frame; leave out {option}")
     return strata
+
+
+def domain_strata(dataset: ArtifactInfo, config: CpcConfig) -> Strata | None:
+    """The domain's strata of frames when the config asks for balanced anchors (None when it does not)."""
+    return _kinds_of_frame(dataset, "--balanced-anchors") if config.balanced_anchors else None
 
 
 def domain_horizon(dataset: ArtifactInfo, config: CpcConfig) -> StratumHorizon | None:
@@ -49,12 +50,7 @@ def domain_horizon(dataset: ArtifactInfo, config: CpcConfig) -> StratumHorizon |
     when it does not)."""
     if not config.positives_within_stratum:
         return None
-    strata = domain_spec(dataset.domain).anchor_strata
-    if strata is None:
-        raise HtmError(
-            f"the {dataset.domain} domain has no kinds of frame; leave out --positives-within-stratum"
-        )
-    return stratum_horizon(dataset.path, strata)
+    return stratum_horizon(dataset.path, _kinds_of_frame(dataset, "--positives-within-stratum"))
 
 
 def check_steps_ahead(dataset: ArtifactInfo, config: CpcConfig) -> None:
