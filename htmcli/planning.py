@@ -56,6 +56,7 @@ MEMORY_OPTIONS = (
     ConfigOption(GraphConfig, "memory_k", 1),
     ConfigOption(GraphConfig, "memory_shortcuts"),
     ConfigOption(GraphConfig, "memory_candidates", 0),
+    ConfigOption(GraphConfig, "memory_within_kind", flag="--memory-within-kind/--memory-across-kinds"),
     ConfigOption(GraphConfig, "join_k", 1),
 )
 PLAN_OPTIONS = (

@@ -247,6 +247,10 @@ class GraphConfig:
     both directions, so a step that cannot be undone comes from the data's own steps) or `forward`."""
     memory_candidates: int = keyless(0)
     """Frames each frame's shortcuts are chosen among (drawn once at random; 0: every frame)."""
+    memory_within_kind: bool = keyless(False)
+    """Drop a memory graph's shortcuts between frames of different kinds as the dataset's states tell them
+    (arm: block lying free, block held), so that a change of kind, such as a grasp, enters a plan only on
+    the data's own steps."""
     join_k: int = keyless(32)
     """Frames the start joins (and that join the goal) by their strongest links, in a memory graph."""
 

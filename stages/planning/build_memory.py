@@ -20,6 +20,7 @@ from stages.data.images import resize
 from stages.nets.load import load_connectivity
 from stages.planning.build_graph import embed
 from stages.planning.memory_edges import SHORTCUTS, MemoryEdges, following_frames, memory_edges
+from stages.planning.memory_kinds import frame_kinds, within_kind
 
 VERSION = 1
 FRAME_CHUNK = 2048
@@ -95,6 +96,8 @@ def memory_spec(dataset: ArtifactInfo, connectivity_info: ArtifactInfo, config: 
         "shortcuts": config.memory_shortcuts,
         "candidates": config.memory_candidates,
     }
+    if config.memory_within_kind:
+        params["within_kind"] = True
     inputs = {"dataset": dataset, "connectivity": connectivity_info}
     return StageSpec("build-memory", "memory", VERSION, params, inputs, dataset.domain)
 
@@ -108,6 +111,7 @@ def build_memory(
     force: bool = False,
 ) -> StageOutcome:
     spec = memory_spec(dataset, connectivity_info, config)
+    kinds = frame_kinds(dataset) if config.memory_within_kind else None
 
     @torch.no_grad()
     def compute(work: Work) -> Writer:
@@ -133,6 +137,8 @@ def build_memory(
                 0,
                 advance,
             )
+        if kinds is not None:
+            edges = within_kind(edges, kinds)
         work.summary = {"frames": total, "edges": int((edges.following >= 0).sum() + edges.shortcut_to.size)}
 
         def write(f: h5py.File) -> None:

@@ -22,12 +22,22 @@ GRASP_RADIUS = 0.04
 """The gripper grasps the block as soon as the hand's centre comes within this horizontal distance of the
 block's centre (checked after every physics step); the block is then welded to the hand and never let go."""
 
-_QUICK_CPC: dict[str, Any] = {**REAL_FRAMES_ONLY, **ONE_BATCH_OF_FRAMES, "max_k": 10, "epochs": 30}
+_QUICK_CPC: dict[str, Any] = {
+    **REAL_FRAMES_ONLY,
+    **ONE_BATCH_OF_FRAMES,
+    "max_k": 10,
+    "epochs": 30,
+    "positives_within_stratum": True,
+    "altered_negatives": 1,
+}
 """Positives up to 10 steps ahead (30 cm of hand travel) and five times the shared preset's updates: with
 positives of 1-2 steps every step across the wall is longer than any positive, so the wall never enters the
 loss, and a briefly trained model scores steps by how far the hand moves whatever lies between. One batch
 of 128 anchors and 256 other frames, since there is one environment to draw them from: each anchor meets
-384 candidates instead of 32, among them frames with the hand near its own and the block elsewhere."""
+384 candidates instead of 32, among them frames with the hand near its own and the block elsewhere. A free
+block's positives end at its grasp, and each positive is also shown with the block moved as a negative, so
+that the model links a free block only to frames that show it where it lies (block sensitivity 0.996
+against 0.633; docs/experiments/2026-12-25-arm-grasps-on-the-data-steps.md)."""
 
 
 def _block_moved(images: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -57,14 +67,26 @@ def _block_free(states: np.ndarray) -> np.ndarray:
     return (~holds_block(states)).astype(np.int64)
 
 
+_QUICK_COLLECT: dict[str, Any] = {"n_contexts": 1, "n_trajectories": 1000, "trajectory_length": 16}
+"""1,000 trajectories of 16 steps (17,000 frames, 500 of them starting with the block free): five times
+the pick-ups of 200 trajectories of 50 steps, so that a test task's free block more often lies near one
+the data shows taken where it lay."""
+
 _QUICK_INVERSE: dict[str, Any] = {"epochs": 20, "encoder": "keypoints"}
 """The keypoint encoder's inverse model reached the goal in 19 of 42 tasks over three seeds, against 13 with
 stride-2 convolutions and the same plans (docs/experiments/2026-12-21-keypoint-encoder-full-length.md)."""
 
-_QUICK_MEMORY: dict[str, Any] = {"reject_implausible": False, "memory": True, "memory_k": 32}
+_QUICK_MEMORY: dict[str, Any] = {
+    "reject_implausible": False,
+    "memory": True,
+    "memory_k": 32,
+    "memory_within_kind": True,
+}
 """Plans over a memory graph of every dataset frame (the data's own steps as edges, 32 shortcuts a frame)
 instead of 1,000 random frames: on seeds 0, 1 and 2, 10, 11 and 10 feasible first plans of 14 against 4, 11
-and 7 (docs/experiments/2026-12-24-arm-memory-graph.md)."""
+and 7 (docs/experiments/2026-12-24-arm-memory-graph.md). No shortcut joins a free block's frame to a held
+block's, so that a grasp enters a plan only on the data's own steps (seed 0: 13 feasible first plans of 14
+against 9; docs/experiments/2026-12-25-arm-grasps-on-the-data-steps.md)."""
 
 _DENSE_PLAN_CONTROL: dict[str, Any] = {"lookahead": 10, "reach_margin": -1.0}
 """A memory plan moves one data step at a time: the controller heads for the waypoint after the farthest of
@@ -94,7 +116,7 @@ SPEC = DomainSpec(
             GraphConfig: {"reject_implausible": False},
         },
         "quick": {
-            CollectConfig: {"n_contexts": 1, "n_trajectories": 200, "trajectory_length": 50},
+            CollectConfig: _QUICK_COLLECT,
             CpcConfig: _QUICK_CPC,
             InverseConfig: _QUICK_INVERSE,
             GraphConfig: _QUICK_MEMORY,

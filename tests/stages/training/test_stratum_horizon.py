@@ -60,12 +60,13 @@ def test_a_horizon_below_min_k_gives_min_k() -> None:
     assert np.all(k == 2)
 
 
-def test_the_option_is_off_and_off_the_key_by_default() -> None:
-    config = preset_config(CpcConfig, "quick", "arm")
-    assert config.positives_within_stratum is False
-    assert "positives_within_stratum" not in as_params(config)
-    on = preset_config(CpcConfig, "quick", "arm", positives_within_stratum=True)
-    assert as_params(on)["positives_within_stratum"] is True
+def test_the_option_is_off_the_key_while_off_and_on_in_the_arms_quick_preset() -> None:
+    plain = preset_config(CpcConfig, "tiny", "arm")
+    assert plain.positives_within_stratum is False
+    assert "positives_within_stratum" not in as_params(plain)
+    quick = preset_config(CpcConfig, "quick", "arm")
+    assert as_params(quick)["positives_within_stratum"] is True
+    assert preset_config(CpcConfig, "quick", "wall").positives_within_stratum is False
 
 
 def test_a_domain_without_kinds_of_frame_refuses_the_option(tiny_pipeline) -> None:
