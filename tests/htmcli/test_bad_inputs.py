@@ -144,7 +144,11 @@ CASES: dict[str, tuple[object, str]] = {
     ),
     "balanced anchors without kinds of frame": (
         lambda i: ["train-cpc", "--preset", "tiny", "--balanced-anchors"],
-        "the wall domain has no kinds of frame to balance; leave out --balanced-anchors",
+        "the wall domain has no kinds of frame; leave out --balanced-anchors",
+    ),
+    "positives within a stratum without kinds of frame": (
+        lambda i: ["train-cpc", "--preset", "tiny", "--positives-within-stratum"],
+        "the wall domain has no kinds of frame; leave out --positives-within-stratum",
     ),
     "altered negatives without altered frames": (
         lambda i: ["train-cpc", "--altered-negatives", "1"],
