@@ -12,10 +12,12 @@ from types import ModuleType
 
 import numpy as np
 
+from artifacts.errors import HtmError
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from stages.domains import arm, cube, imported, insertion, maze, obstacle, wall  # noqa: E402
-from stages.domains.base import Domain, DomainSpec, PlanScores, TaskLabels  # noqa: E402
+from stages.domains.base import Domain, DomainSpec, PlanScores, Strata, TaskLabels  # noqa: E402
 
 _PACKAGES: dict[str, ModuleType] = {
     package.SPEC.name: package for package in (wall, obstacle, insertion, arm, maze, cube)
@@ -40,6 +42,15 @@ def domain_spec(name: str) -> DomainSpec:
     """A domain's facts and defaults, without building its simulator; ValueError for an unknown name."""
     spec: DomainSpec = _package(name).SPEC
     return spec
+
+
+def kinds_of_frame(name: str, option: str) -> Strata:
+    """The domain's kinds of frame (`DomainSpec.anchor_strata`), which ``option`` needs; one line saying to
+    leave the option out where the domain has none."""
+    strata = domain_spec(name).anchor_strata
+    if strata is None:
+        raise HtmError(f"the {name} domain has no kinds of frame; leave out {option}")
+    return strata
 
 
 def stress_split(name: str) -> ModuleType | None:

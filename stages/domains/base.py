@@ -62,6 +62,10 @@ class GoalTurn:
     """(action, turn) -> the action with its turning components replaced by those asking for `turn`."""
 
 
+Strata = Callable[[np.ndarray], np.ndarray]
+"""A domain's integer kind of frame per state, for states (..., state_dim) (`DomainSpec.anchor_strata`)."""
+
+
 @dataclass(frozen=True)
 class DomainSpec:
     """The fixed facts of a domain and its defaults, known without building its simulator."""
@@ -105,7 +109,7 @@ class DomainSpec:
     )
     """Per name, copies of uint8 (N, h, w, 3) frames that differ from them in one thing only (arm: `block`
     and `hand` moved), among which `train-cpc` ranks a true successor (`sensitivity_<name>`)."""
-    anchor_strata: Callable[[np.ndarray], np.ndarray] | None = None
+    anchor_strata: Strata | None = None
     """Integer labels of states (..., state_dim) by kind of frame (arm: 0 block held, 1 lying free), from
     which the energy model's `balanced_anchors` draws equally; None for a domain without them."""
     goal_turn: GoalTurn | None = None

@@ -20,7 +20,7 @@ from stages.data.images import resize
 from stages.nets.load import load_connectivity
 from stages.planning.build_graph import embed
 from stages.planning.memory_edges import SHORTCUTS, MemoryEdges, following_frames, memory_edges
-from stages.planning.memory_kinds import frame_kinds, within_kind
+from stages.planning.memory_kinds import frame_kinds, memory_kinds, within_kind
 
 VERSION = 1
 FRAME_CHUNK = 2048
@@ -111,7 +111,7 @@ def build_memory(
     force: bool = False,
 ) -> StageOutcome:
     spec = memory_spec(dataset, connectivity_info, config)
-    kinds = frame_kinds(dataset) if config.memory_within_kind else None
+    kinds = memory_kinds(dataset) if config.memory_within_kind else None
 
     @torch.no_grad()
     def compute(work: Work) -> Writer:
@@ -138,7 +138,7 @@ def build_memory(
                 advance,
             )
         if kinds is not None:
-            edges = within_kind(edges, kinds)
+            edges = within_kind(edges, frame_kinds(dataset, kinds))
         work.summary = {"frames": total, "edges": int((edges.following >= 0).sum() + edges.shortcut_to.size)}
 
         def write(f: h5py.File) -> None:

@@ -9,19 +9,21 @@ import dataclasses
 import h5py
 import numpy as np
 
-from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo
-from stages.domains import domain_spec
+from stages.domains import kinds_of_frame
+from stages.domains.base import Strata
 from stages.planning.memory_edges import MemoryEdges
 
 
-def frame_kinds(dataset: ArtifactInfo) -> np.ndarray:
-    """int (n,): each frame's kind in the memory's flat order, by the domain's strata of states."""
-    strata = domain_spec(dataset.domain).anchor_strata
-    if strata is None:
-        raise HtmError(f"the {dataset.domain} domain has no kinds of frame; leave out --memory-within-kind")
+def memory_kinds(dataset: ArtifactInfo) -> Strata:
+    """The dataset's domain's kinds of frame, which `--memory-within-kind` needs."""
+    return kinds_of_frame(dataset.domain, "--memory-within-kind")
+
+
+def frame_kinds(dataset: ArtifactInfo, kinds: Strata) -> np.ndarray:
+    """int (n,): each frame's kind in the memory's flat order, read off the dataset's states."""
     with h5py.File(dataset.path, "r") as f:
-        return np.asarray(strata(f["states"][()])).reshape(-1)
+        return np.asarray(kinds(f["states"][()])).reshape(-1)
 
 
 def within_kind(edges: MemoryEdges, kinds: np.ndarray) -> MemoryEdges:

@@ -3,7 +3,6 @@ lying free), so that a kind of frame the data holds little of is trained on as o
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,9 +10,7 @@ import h5py
 import numpy as np
 
 from stages.data.datasets import steps_ahead
-
-Strata = Callable[[np.ndarray], np.ndarray]
-"""A domain's integer stratum per state, for states (..., state_dim) (`DomainSpec.anchor_strata`)."""
+from stages.domains.base import Strata
 
 
 @dataclass(frozen=True)

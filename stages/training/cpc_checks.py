@@ -7,10 +7,9 @@ import h5py
 from artifacts.errors import HtmError
 from artifacts.store import ArtifactInfo
 from stages.core.config import CpcConfig
-from stages.domains import domain_spec
-from stages.training.anchors import Strata
+from stages.domains import domain_spec, kinds_of_frame
+from stages.domains.base import Strata
 from stages.training.cpc_losses import Alter
-from stages.training.stratum_horizon import StratumHorizon, stratum_horizon
 
 
 def check_without_cvae(config: CpcConfig) -> None:
@@ -32,25 +31,17 @@ def domain_alteration(domain: str, config: CpcConfig) -> Alter | None:
     return alter
 
 
-def _kinds_of_frame(dataset: ArtifactInfo, option: str) -> Strata:
-    """The domain's strata of frames, which ``option`` needs."""
-    strata = domain_spec(dataset.domain).anchor_strata
-    if strata is None:
-        raise HtmError(f"the {dataset.domain} domain has no kinds of frame; leave out {option}")
-    return strata
-
-
 def domain_strata(dataset: ArtifactInfo, config: CpcConfig) -> Strata | None:
     """The domain's strata of frames when the config asks for balanced anchors (None when it does not)."""
-    return _kinds_of_frame(dataset, "--balanced-anchors") if config.balanced_anchors else None
+    return kinds_of_frame(dataset.domain, "--balanced-anchors") if config.balanced_anchors else None
 
 
-def domain_horizon(dataset: ArtifactInfo, config: CpcConfig) -> StratumHorizon | None:
-    """How far each frame's positives may lie when the config keeps them within the anchor's stratum (None
+def horizon_strata(dataset: ArtifactInfo, config: CpcConfig) -> Strata | None:
+    """The domain's strata of frames when the config keeps positives within the anchor's stratum (None
     when it does not)."""
     if not config.positives_within_stratum:
         return None
-    return stratum_horizon(dataset.path, _kinds_of_frame(dataset, "--positives-within-stratum"))
+    return kinds_of_frame(dataset.domain, "--positives-within-stratum")
 
 
 def check_steps_ahead(dataset: ArtifactInfo, config: CpcConfig) -> None:

@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 
 from stages.data.datasets import steps_ahead
-from stages.training.anchors import Strata
+from stages.domains.base import Strata
 
 NEVER = np.iinfo(np.int64).max
 """The horizon of a frame whose stratum does not change for the rest of its trajectory."""

@@ -21,14 +21,15 @@ from stages.training.cpc_checks import (
     check_steps_ahead,
     check_without_cvae,
     domain_alteration,
-    domain_horizon,
     domain_strata,
+    horizon_strata,
 )
 from stages.training.cpc_eval import held_out_accuracy, set_plausibility_floor
 from stages.training.cpc_losses import cpc_step
 from stages.training.cpc_sensitivity import sensitivity
 from stages.training.loop import model_writer, train_stage
 from stages.training.parallel_stage import run_training_stage
+from stages.training.stratum_horizon import stratum_horizon
 from stages.training.training_run import TrainingRun
 
 
@@ -39,7 +40,7 @@ def train_cpc(
     config = resolved(config, device.type)
     alter = domain_alteration(dataset.domain, config)
     strata = domain_strata(dataset, config)
-    horizon = domain_horizon(dataset, config)
+    within = horizon_strata(dataset, config)
     check_steps_ahead(dataset, config)
     window = plan_window(dataset, config.image_size, run.memory)
     spec = cpc_spec(dataset, cvae_info, config, seed, window)
@@ -47,6 +48,7 @@ def train_cpc(
     def compute(work: Work) -> Writer:
         frames = load_frames(dataset, config.image_size, window)
         anchors = None if strata is None else balanced_anchors(dataset.path, strata, config.min_k)
+        horizon = None if within is None else stratum_horizon(dataset.path, within)
         cvae = None if cvae_info is None else prepare(load_cvae(cvae_info, device), config.precision)
         if cvae is None:
             check_without_cvae(config)

@@ -6,7 +6,7 @@ from artifacts.errors import HtmError
 from stages.core.config import GraphConfig
 from stages.planning.build_memory import memory_spec
 from stages.planning.memory_edges import following_frames, memory_edges
-from stages.planning.memory_kinds import frame_kinds, within_kind
+from stages.planning.memory_kinds import memory_kinds, within_kind
 from stages.planning.memory_search import Joins, SparseGraph, memory_path
 
 
@@ -54,7 +54,7 @@ def test_a_search_changes_kind_only_on_the_datas_own_steps() -> None:
 
 def test_a_domain_without_kinds_of_frame_refuses(tiny_pipeline) -> None:
     with pytest.raises(HtmError, match="--memory-within-kind"):
-        frame_kinds(tiny_pipeline.dataset)
+        memory_kinds(tiny_pipeline.dataset)
 
 
 def test_the_option_enters_the_memorys_key_only_when_on(tiny_pipeline) -> None:

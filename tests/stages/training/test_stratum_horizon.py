@@ -6,7 +6,7 @@ from stages.core.config import CpcConfig
 from stages.core.params import as_params
 from stages.domains import domain_spec
 from stages.settings.presets import preset_config
-from stages.training.cpc_checks import domain_horizon
+from stages.training.cpc_checks import horizon_strata
 from stages.training.stratum_horizon import NEVER, StratumHorizon
 
 
@@ -71,4 +71,4 @@ def test_the_option_is_off_the_key_while_off_and_on_in_the_arms_quick_preset() -
 
 def test_a_domain_without_kinds_of_frame_refuses_the_option(tiny_pipeline) -> None:
     with pytest.raises(HtmError, match="--positives-within-stratum"):
-        domain_horizon(tiny_pipeline.dataset, preset_config(CpcConfig, "tiny", positives_within_stratum=True))
+        horizon_strata(tiny_pipeline.dataset, preset_config(CpcConfig, "tiny", positives_within_stratum=True))
