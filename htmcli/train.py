@@ -165,7 +165,14 @@ def train_cpc_command(
     STAGE,
     (
         *config_options(
-            InverseConfig, epochs=1, batches_per_epoch=1, max_k=1, image_size=8, action_bins=0, history=0
+            InverseConfig,
+            epochs=1,
+            batches_per_epoch=1,
+            max_k=1,
+            image_size=8,
+            action_bins=0,
+            history=0,
+            kind_head=None,
         ),
         *ENCODER_OPTIONS,
         *MEMORY_OPTIONS,

@@ -11,6 +11,7 @@ import torch
 
 from stages.control.episode import Episode, Limits, begin_episode, score_outcome
 from stages.control.held_way import HeldWay
+from stages.control.kind_gate import KindGate
 from stages.control.turning import TargetTurn
 from stages.core.config import ExecuteConfig
 from stages.data.images import resize
@@ -26,7 +27,8 @@ class Follower:
     """Chooses the waypoint and the action. A waypoint counts as reached when the energy model links the
     observation to it as strongly as the plan's own edges; the target is then the one after the furthest
     reached among the current and the next `lookahead` (never moving backwards along a plan), and the
-    action is the inverse model's towards it."""
+    action is the inverse model's towards it. With an inverse model that has a kind head, the target moves
+    past a change of kind of the plan only once the observation shows the new kind (`KindGate`)."""
 
     def __init__(
         self,
@@ -41,6 +43,7 @@ class Follower:
         self.planner, self.inverse, self.device = planner, inverse, device
         self.lookahead, self.margin = lookahead, margin
         self.held = HeldWay(inverse.values) if hold_way and inverse.bins else None
+        self.gate = KindGate(inverse, device) if inverse.kind_head is not None else None
         """With `hold_way`, one way per action component for each waypoint of each plan."""
         self.plan: VisualPlan | None = None
         self.plans_followed = 0
@@ -61,7 +64,10 @@ class Follower:
         window = log_p[self.target : self.target + self.lookahead + 1]
         linked = np.nonzero(window >= self.reach_threshold(plan))[0]
         if linked.size:
-            self.target = min(len(plan.nodes) - 1, self.target + int(linked.max()) + 1)
+            reached = min(len(plan.nodes) - 1, self.target + int(linked.max()) + 1)
+            if self.gate is not None:
+                reached = max(self.target, min(reached, self.gate.limit(obs, plan)))
+            self.target = reached
         return self.target
 
     @torch.no_grad()

@@ -153,6 +153,10 @@ class InverseConfig(EncoderConfig):
     history: int = keyless(0)
     """1: the model also sees the observation one step before the current one, from which the agent's
     motion shows (for an agent that keeps its momentum); 0: the current observation only."""
+    kind_head: bool = keyless(False)
+    """Also train a classifier of each image's kind of frame (the domain's, from the dataset's states; arm:
+    block held or free), from which the controller never heads past a plan's change of kind (a grasp)
+    before the observation shows it."""
 
 
 @dataclass(frozen=True)

@@ -70,6 +70,7 @@ def build(kind: str, hparams: dict[str, Any]) -> nn.Module:
             encoder.keypoints,
             inverse.history,
             encoder.keypoint_channels,
+            int(hparams.get("kind_classes", 0)),
         )
     if kind == "video":
         from stages.nets.video import VideoPredictor

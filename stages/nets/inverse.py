@@ -8,6 +8,7 @@ import torch
 from torch import nn
 
 from stages.nets.keypoints import DEFAULT_KEYPOINT_CHANNELS, ENCODERS, KeypointEncoder, KeypointsBesideConv
+from stages.nets.kind_head import KindHead
 from stages.nets.layers import conv_trunk, trunk_features
 
 HIDDEN = 256
@@ -20,6 +21,7 @@ class InverseModel(nn.Module):
     acts on the most likely one; without, it outputs the action itself. The `keypoints` encoder sees the
     three images through a spatial softmax (`stages.nets.keypoints`) instead of stride-2 convolutions.
     With ``history`` it also sees the observation one step before o, from which an agent's motion shows.
+    With ``kind_classes`` it also holds a `KindHead` that tells an image's kind of frame (`kinds`).
     """
 
     def __init__(
@@ -33,6 +35,7 @@ class InverseModel(nn.Module):
         keypoints: int = 32,
         history: int = 0,
         keypoint_channels: tuple[int, ...] = DEFAULT_KEYPOINT_CHANNELS,
+        kind_classes: int = 0,
     ) -> None:
         super().__init__()
         self.hparams: dict[str, Any] = {
@@ -44,6 +47,7 @@ class InverseModel(nn.Module):
             **({"encoder": encoder, "keypoints": keypoints} if encoder != "conv" else {}),
             **({"history": history} if history else {}),
             **({"keypoint_channels": list(keypoint_channels)} if encoder == "both" else {}),
+            **({"kind_classes": kind_classes} if kind_classes else {}),
         }
         self.history = history
         self.trunk, features = _trunk(
@@ -54,6 +58,7 @@ class InverseModel(nn.Module):
             nn.LeakyReLU(0.2),
             nn.Linear(HIDDEN, action_dim * max(bins, 1)),
         )
+        self.kind_head = KindHead(image_size, kind_classes) if kind_classes else None
         self.action_bound, self.action_dim, self.bins = action_bound, action_dim, bins
         self.values: torch.Tensor
         self.register_buffer(
@@ -86,6 +91,12 @@ class InverseModel(nn.Module):
         if self.bins:
             return self.values[out.argmax(-1)]
         return self.action_bound * torch.tanh(out[..., 0])
+
+    def kinds(self, images: torch.Tensor) -> torch.Tensor:
+        """(n,) int: the kind of frame of each image (n, 3, h, w), by the kind head."""
+        if self.kind_head is None:
+            raise ValueError("this inverse model has no kind head; train it with --kind-head")
+        return self.kind_head(images).argmax(-1)
 
     def bin_of(self, actions: torch.Tensor) -> torch.Tensor:
         """Index of the value nearest to each action component."""

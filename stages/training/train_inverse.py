@@ -9,12 +9,20 @@ import numpy as np
 import torch
 from torch import nn
 
+from artifacts.store import ArtifactInfo
 from stages.core.config import InverseConfig, encoder_channels
+from stages.core.runner import StageOutcome
 from stages.data.datasets import Frames, float_images
+from stages.domains import kinds_of_frame
 from stages.nets.inverse import InverseModel
 from stages.settings.specs import inverse_spec
 from stages.training import distributed
+from stages.training.frame_kinds import FrameKinds
 from stages.training.network_stage import NetworkRecipe, train_network
+from stages.training.training_run import TrainingRun
+
+Index = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""(context, trajectory, time, steps ahead) of each transition drawn."""
 
 
 def inverse_batch(
@@ -26,10 +34,18 @@ def inverse_batch(
     device: torch.device,
     rows: slice = slice(None),
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor | None]:
-    """(obs, target, context, label, previous) of the `rows` of n drawn: the label is the summed action of
+    """(obs, target, context, label, previous) of the `rows` of n drawn (`batch_at`)."""
+    index = tuple(part[rows] for part in frames.sample_index(rng, n, config.max_k))
+    return batch_at(frames, config, index, bound, device)  # type: ignore[arg-type]
+
+
+def batch_at(
+    frames: Frames, config: InverseConfig, index: Index, bound: float, device: torch.device
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor | None]:
+    """(obs, target, context, label, previous) of those transitions: the label is the summed action of
     the k steps, clipped; previous is the observation a step before obs (obs itself at a trajectory's
     start), read only with `config.history` (None without)."""
-    c, j, t, k = (part[rows] for part in frames.sample_index(rng, n, config.max_k))
+    c, j, t, k = index
     steps = torch.arange(frames.length)
     mask = (steps[None] >= torch.as_tensor(t)[:, None]) & (steps[None] < torch.as_tensor(t + k)[:, None])
     summed = (frames.actions[c, j] * mask[..., None]).sum(1).clamp(-bound, bound)
@@ -43,35 +59,55 @@ def inverse_batch(
 
 
 def inverse_step(
-    model: InverseModel, frames: Frames, config: InverseConfig, device: torch.device
+    model: InverseModel,
+    frames: Frames,
+    config: InverseConfig,
+    device: torch.device,
+    kinds: FrameKinds | None = None,
 ) -> Callable[[np.random.Generator, float], torch.Tensor]:
+    """One update's loss; with `kinds`, the kind head's loss on the same observations and targets is added."""
     bound = model.action_bound
 
     def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         n = config.batch_size
         mine = distributed.share(n, "--batch-size")
-        obs, target, context, label, previous = inverse_batch(frames, config, rng, n, bound, device, mine)
+        index: Index = tuple(part[mine] for part in frames.sample_index(rng, n, config.max_k))  # type: ignore[assignment]
+        obs, target, context, label, previous = batch_at(frames, config, index, bound, device)
         if model.bins:
             logits = model.logits(obs, target, context, previous)
-            return nn.functional.cross_entropy(logits.flatten(0, 1), model.bin_of(label).flatten())
-        return ((model(obs, target, context, previous).float() - label) ** 2).mean() / bound**2
+            loss = nn.functional.cross_entropy(logits.flatten(0, 1), model.bin_of(label).flatten())
+        else:
+            loss = ((model(obs, target, context, previous).float() - label) ** 2).mean() / bound**2
+        if kinds is None:
+            return loss
+        return loss + kinds.loss(model, torch.cat([obs, target]), *kinds.of_ends(index))
 
     return step
 
 
 @torch.no_grad()
 def held_out_error(
-    model: InverseModel, frames: Frames, config: InverseConfig, device: torch.device
+    model: InverseModel,
+    frames: Frames,
+    config: InverseConfig,
+    device: torch.device,
+    kinds: FrameKinds | None = None,
 ) -> dict[str, float]:
-    """Mean absolute action error on a fixed batch, as a fraction of the action bound."""
+    """Mean absolute action error on a fixed batch, as a fraction of the action bound; with `kinds`, the
+    kind head's accuracy on the trajectories it did not train on."""
     obs, target, context, label, previous = inverse_batch(
         frames, config, np.random.default_rng(777), 512, model.action_bound, device
     )
     error = float((model(obs, target, context, previous) - label).abs().mean()) / model.action_bound
-    return {"action_error": round(error, 4)}
+    return {
+        "action_error": round(error, 4),
+        **({} if kinds is None else kinds.held_out(model, frames, device)),
+    }
 
 
-def new_inverse_model(config: InverseConfig, frames: Frames, device: torch.device) -> InverseModel:
+def new_inverse_model(
+    config: InverseConfig, frames: Frames, device: torch.device, kind_classes: int = 0
+) -> InverseModel:
     meta = frames.metadata
     model = InverseModel(
         config.image_size,
@@ -83,6 +119,7 @@ def new_inverse_model(config: InverseConfig, frames: Frames, device: torch.devic
         config.keypoints,
         config.history,
         config.keypoint_channels,
+        kind_classes,
     )
     return model.to(device)
 
@@ -90,5 +127,16 @@ def new_inverse_model(config: InverseConfig, frames: Frames, device: torch.devic
 INVERSE = NetworkRecipe("train-inverse", inverse_spec, new_inverse_model, inverse_step, held_out_error)
 
 
-train_inverse = partial(train_network, INVERSE)
-"""`train_inverse(run, dataset, config)`."""
+def train_inverse(run: TrainingRun, dataset: ArtifactInfo, config: InverseConfig) -> StageOutcome:
+    """The inverse model; with `config.kind_head`, its kind head beside it, on the domain's kinds of frame."""
+    if not config.kind_head:
+        return train_network(INVERSE, run, dataset, config)
+    kinds = FrameKinds.read(dataset, kinds_of_frame(dataset.domain, "--kind-head"))
+    recipe = NetworkRecipe(
+        INVERSE.label,
+        INVERSE.spec,
+        partial(new_inverse_model, kind_classes=kinds.classes),
+        partial(inverse_step, kinds=kinds),
+        partial(held_out_error, kinds=kinds),
+    )
+    return train_network(recipe, run, dataset, config)

@@ -35,6 +35,10 @@ def test_tiny_run_skips_the_cvae_and_evaluates_two_tasks(arm_run: tuple[Path, di
     assert not (store / "cvae").exists()
     assert payload["tasks"] == 2 and payload["start_held_tasks"] == 1
     assert payload["stages"]["collect"]["frames"] == 12 * 11
+    inverse = payload["stages"]["train-inverse"]
+    assert {"kind_accuracy", "kind_accuracy_0", "kind_accuracy_1"} <= set(inverse)
+    with h5py.File(inverse["artifact"], "r") as f:
+        assert any(name.startswith("kind_head") for name in f["model"]), "the inverse model has no kind head"
     with h5py.File(payload["artifact"], "r") as f:
         plan = f["task-000/plan"][()]
         assert plan.ndim == 4 and plan.shape[-1] == 3 and len(plan) >= 2

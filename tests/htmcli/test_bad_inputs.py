@@ -129,6 +129,10 @@ CASES: dict[str, tuple[object, str]] = {
         lambda i: ["train-inverse", "--preset", "tiny", "--history", "2"],
         "--history must be 0 or 1 (the observation one step before), not 2",
     ),
+    "kind head without kinds of frame": (
+        lambda i: ["train-inverse", "--preset", "tiny", "--kind-head"],
+        "the wall domain has no kinds of frame; leave out --kind-head",
+    ),
     "inverse image size not halving": (
         lambda i: ["train-inverse", "--preset", "tiny", "--image-size", "12"],
         "--image-size must be a multiple of 8",

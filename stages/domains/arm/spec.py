@@ -72,9 +72,12 @@ _QUICK_COLLECT: dict[str, Any] = {"n_contexts": 1, "n_trajectories": 1000, "traj
 the pick-ups of 200 trajectories of 50 steps, so that a test task's free block more often lies near one
 the data shows taken where it lay."""
 
-_QUICK_INVERSE: dict[str, Any] = {"epochs": 20, "encoder": "keypoints"}
+_QUICK_INVERSE: dict[str, Any] = {"epochs": 20, "encoder": "keypoints", "kind_head": True}
 """The keypoint encoder's inverse model reached the goal in 19 of 42 tasks over three seeds, against 13 with
-stride-2 convolutions and the same plans (docs/experiments/2026-12-21-keypoint-encoder-full-length.md)."""
+stride-2 convolutions and the same plans (docs/experiments/2026-12-21-keypoint-encoder-full-length.md). Its
+kind head keeps the controller on a plan's grasp until the image shows the block held: the hand otherwise
+stopped 4.7-6 cm short of the block, outside the grasp radius, and went on to the carrying waypoints
+(docs/experiments/2026-12-25-arm-wait-for-the-grasp.md)."""
 
 _QUICK_MEMORY: dict[str, Any] = {
     "reject_implausible": False,
@@ -112,7 +115,7 @@ SPEC = DomainSpec(
         "tiny": {
             CollectConfig: {"n_contexts": 1, "n_trajectories": 12, "trajectory_length": 10},
             CpcConfig: REAL_FRAMES_ONLY,
-            InverseConfig: {"encoder": "keypoints"},
+            InverseConfig: {"encoder": "keypoints", "kind_head": True},
             GraphConfig: {"reject_implausible": False},
         },
         "quick": {

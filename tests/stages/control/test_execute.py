@@ -88,7 +88,7 @@ def test_the_inverse_model_gets_images_at_its_own_resolution() -> None:
 class FlippingBins:
     """A binned inverse model whose likeliest value swaps between the two ends at every call."""
 
-    bins, history, hparams = 5, 0, {"image_size": 8}
+    bins, history, hparams, kind_head = 5, 0, {"image_size": 8}, None
     values = torch.linspace(-0.05, 0.05, 5)
 
     def __init__(self) -> None:

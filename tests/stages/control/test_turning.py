@@ -143,7 +143,7 @@ class TowardsGoalPlanner:
 class StillInverse:
     """An inverse model that never acts."""
 
-    history = 0
+    history, kind_head = 0, None
     hparams = {"image_size": 32}
 
     def parameters(self) -> Iterator[torch.Tensor]:
