@@ -61,7 +61,9 @@ class FrameKinds:
 
     @torch.no_grad()
     def held_out(self, model: InverseModel, frames: Frames, device: torch.device) -> dict[str, float]:
-        """The kind head's accuracy on frames of the held-out trajectories, over all and per kind."""
+        """The kind head's accuracy on frames of the held-out trajectories, over all and per kind (the
+        network in evaluation mode, as the controller reads it)."""
+        model.eval()
         rng = np.random.default_rng(778)
         held = np.arange(frames.n_trajectories)[::HELD_OUT_EVERY]
         c = frames.sample_contexts(rng, HELD_OUT_FRAMES)

@@ -5,8 +5,11 @@ import h5py
 import numpy as np
 import torch
 
+from stages.core.config import InverseConfig
 from stages.data.datasets import Frames
 from stages.nets.inverse import InverseModel
+from stages.settings.presets import preset_config
+from stages.settings.specs import inverse_spec
 from stages.training.frame_kinds import FrameKinds
 
 
@@ -59,6 +62,7 @@ def test_the_kind_head_learns_kinds_it_can_see_and_is_measured_on_held_out_traje
     torch.manual_seed(0)
     model = InverseModel(8, (4,), 2, 1.0, kind_classes=2)
     before = kinds.held_out(model, frames, torch.device("cpu"))
+    model.train()
     optimiser = torch.optim.Adam(model.parameters(), 3e-3)
     rng = np.random.default_rng(1)
     for _ in range(150):
@@ -72,3 +76,11 @@ def test_the_kind_head_learns_kinds_it_can_see_and_is_measured_on_held_out_traje
     after = kinds.held_out(model, frames, torch.device("cpu"))
     assert after["kind_accuracy"] == 1.0 and after["kind_accuracy_0"] == after["kind_accuracy_1"] == 1.0
     assert min(before["kind_accuracy_0"], before["kind_accuracy_1"]) < 1.0
+
+
+def test_the_kind_head_enters_the_key_only_when_on() -> None:
+    dataset = SimpleNamespace(domain="arm")
+    on = inverse_spec(dataset, preset_config(InverseConfig, "quick", "arm"), 0).params  # type: ignore[arg-type]
+    assert on["kind_head"] is True
+    off = inverse_spec(dataset, preset_config(InverseConfig, "quick", "wall"), 0).params  # type: ignore[arg-type]
+    assert "kind_head" not in off
