@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from stages.core.config import (
     CollectConfig,
     CpcConfig,
@@ -27,6 +29,15 @@ EPISODES_PER_TASK_QUICK = 10
 EPISODES_PER_TASK_PAPER = 50
 """OGBench's reference runs judge 50 episodes of each of its five tasks."""
 OGBENCH_TASKS = 5
+LIFTED_ABOVE = 0.03
+"""Metres: a cube whose centre is higher than this (1 cm above resting) is lifted."""
+
+
+def cube_resting(states: np.ndarray) -> np.ndarray:
+    """Per state (..., NQ + NV): 1 where the cube rests on the table, 0 where it is lifted (its kinds of
+    frame, which `--positives-within-stratum`, `--memory-within-kind` and `--kind-head` read)."""
+    return (np.asarray(states)[..., CUBE_QPOS + 2] <= LIFTED_ABOVE).astype(np.int64)
+
 
 _QUICK_CPC: dict[str, Any] = {**REAL_FRAMES_ONLY, **ONE_BATCH_OF_FRAMES, "max_k": 3, "epochs": 15}
 """Positives up to 3 steps ahead, one batch of 128 anchors and 256 other frames of the one environment. With
@@ -66,6 +77,7 @@ SPEC = DomainSpec(
     replan_every=50,
     agent_colour="red",
     nodes_from_frames=True,
+    anchor_strata=cube_resting,
     data_revision=1,
     presets={
         "tiny": {
