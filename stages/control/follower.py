@@ -43,8 +43,8 @@ class Follower:
         self.planner, self.inverse, self.device = planner, inverse, device
         self.lookahead, self.margin = lookahead, margin
         self.held = HeldWay(inverse.values) if hold_way and inverse.bins else None
-        self.gate = KindGate(inverse, device) if inverse.kind_head is not None else None
         """With `hold_way`, one way per action component for each waypoint of each plan."""
+        self.gate = KindGate(inverse, device) if inverse.kind_head is not None else None
         self.plan: VisualPlan | None = None
         self.plans_followed = 0
         self.size = int(inverse.hparams["image_size"])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from functools import partial
 
@@ -35,8 +36,15 @@ def inverse_batch(
     rows: slice = slice(None),
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor | None]:
     """(obs, target, context, label, previous) of the `rows` of n drawn (`batch_at`)."""
-    index = tuple(part[rows] for part in frames.sample_index(rng, n, config.max_k))
-    return batch_at(frames, config, index, bound, device)  # type: ignore[arg-type]
+    return batch_at(frames, config, draw(frames, config, rng, n, rows), bound, device)
+
+
+def draw(
+    frames: Frames, config: InverseConfig, rng: np.random.Generator, n: int, rows: slice = slice(None)
+) -> Index:
+    """The `rows` of n transitions drawn, their targets 1..max_k steps ahead."""
+    c, j, t, k = frames.sample_index(rng, n, config.max_k)
+    return c[rows], j[rows], t[rows], k[rows]
 
 
 def batch_at(
@@ -71,7 +79,7 @@ def inverse_step(
     def step(rng: np.random.Generator, fraction: float) -> torch.Tensor:
         n = config.batch_size
         mine = distributed.share(n, "--batch-size")
-        index: Index = tuple(part[mine] for part in frames.sample_index(rng, n, config.max_k))  # type: ignore[assignment]
+        index = draw(frames, config, rng, n, mine)
         obs, target, context, label, previous = batch_at(frames, config, index, bound, device)
         if model.bins:
             logits = model.logits(obs, target, context, previous)
@@ -132,11 +140,10 @@ def train_inverse(run: TrainingRun, dataset: ArtifactInfo, config: InverseConfig
     if not config.kind_head:
         return train_network(INVERSE, run, dataset, config)
     kinds = FrameKinds.read(dataset, kinds_of_frame(dataset.domain, "--kind-head"))
-    recipe = NetworkRecipe(
-        INVERSE.label,
-        INVERSE.spec,
-        partial(new_inverse_model, kind_classes=kinds.classes),
-        partial(inverse_step, kinds=kinds),
-        partial(held_out_error, kinds=kinds),
+    recipe = dataclasses.replace(
+        INVERSE,
+        build=partial(new_inverse_model, kind_classes=kinds.classes),
+        step=partial(inverse_step, kinds=kinds),
+        held_out=partial(held_out_error, kinds=kinds),
     )
     return train_network(recipe, run, dataset, config)
